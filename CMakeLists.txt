@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.22)
+project(vertiport VERSION 0.1.0 LANGUAGES CXX)
+
+# OctoMap 1.9.7's OcTreeBase does not compile as C++20 with g++ 12.
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(VP_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(VP_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
+option(VP_BUILD_LEARNING "Build the LibTorch policies (learning/)" ON)
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+# Every dependency is a Debian 12 package (scripts/install-deps.sh).
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fcl REQUIRED)
+find_package(octomap REQUIRED)
+find_package(CGAL REQUIRED)
+find_package(ompl REQUIRED)
+find_package(Boost REQUIRED COMPONENTS filesystem serialization system)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+find_package(Threads REQUIRED)
+
+include(cmake/VpTargets.cmake)
+
+add_subdirectory(core/io)
+add_subdirectory(geometry)
+add_subdirectory(core)
+add_subdirectory(planners)
+if(VP_BUILD_LEARNING AND EXISTS ${PROJECT_SOURCE_DIR}/learning/CMakeLists.txt)
+  add_subdirectory(learning)
+endif()
+add_subdirectory(apps)
+
+if(VP_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,151 @@
+// `vertiport run`: fly a controller through N seeded episodes; write summary.json,
+// episodes.csv and (with --record) one trajectory JSONL per episode.
+
+#include "apps/command.h"
+#include "apps/controller_factory.h"
+#include "core/io/atomic_file.h"
+#include "core/io/config_reader.h"
+#include "core/metrics.h"
+#include "core/runner.h"
+#include "core/trajectory_recorder.h"
+
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+namespace vp::apps {
+namespace {
+
+struct RunArgs {
+  std::string scenario;
+  std::string controller;
+  std::string safety = "none";
+  std::int64_t episodes = 100;
+  std::uint64_t seed = 0;
+  bool seed_given = false;
+  std::string out;
+  bool record = false;
+};
+
+std::string Outcome(const core::MissionRecord& m) {
+  if (m.outcome == core::UavStatus::kCollided) return std::string("collision:") + core::ToString(m.collision);
+  return core::ToString(m.outcome);
+}
+
+std::string Partner(const core::Model& model, const core::MissionRecord& m) {
+  if (m.outcome != core::UavStatus::kCollided) return "";
+  if (m.collision == core::CollisionKind::kStructure) return model.structure().components()[m.partner].name;
+  return std::string(m.collision == core::CollisionKind::kUav ? "uav" : "nce") + std::to_string(m.partner);
+}
+
+void WriteEpisodesCsv(const std::string& path, const core::Model& model, const core::RunResult& run) {
+  io::AtomicFile file(path);
+  std::ostream& out = file.stream();
+  out << "episode,uav,mission,outcome,collision_partner,arrival_time_s,boundary_exits,"
+         "min_clearance_m,reward\n";
+  char buf[128];
+  for (const core::MissionRecord& m : run.missions) {
+    out << m.episode << ',' << m.uav << ',' << core::ToString(m.type) << ',' << Outcome(m) << ','
+        << Partner(model, m) << ',';
+    if (m.arrival_time_s >= 0) {
+      std::snprintf(buf, sizeof(buf), "%.1f", m.arrival_time_s);
+      out << buf;
+    }
+    std::snprintf(buf, sizeof(buf), ",%d,%.6f,%.1f\n", m.boundary_exits, m.min_clearance_m, m.reward);
+    out << buf;
+  }
+  file.Commit();
+}
+
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool enabled) : enabled_(enabled), start_(std::chrono::steady_clock::now()) {}
+  void operator()(std::int64_t done, std::int64_t total) {
+    if (!enabled_) return;
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const int width = 30;
+    const int filled = static_cast<int>(width * done / std::max<std::int64_t>(total, 1));
+    std::fprintf(stderr, "\r[%s%s] %lld/%lld episodes  %.1f episodes/s", std::string(filled, '#').c_str(),
+                 std::string(width - filled, '.').c_str(), (long long)done, (long long)total,
+                 s > 0 ? done / s : 0.0);
+    if (done == total) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  }
+
+ private:
+  bool enabled_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+int Run(const RunArgs& args) {
+  if (args.episodes <= 0) {
+    throw io::ConfigError("--episodes: value " + std::to_string(args.episodes) + " must be > 0");
+  }
+  const core::Model model = core::Model::Load(args.scenario);
+  std::unique_ptr<core::Controller> controller = MakeController(args.controller, model);
+  io::EnsureWritableDirectory(args.out);
+
+  std::unique_ptr<core::TrajectoryRecorder> recorder;
+  if (args.record) {
+    const std::string dir = args.out + "/trajectories";
+    io::EnsureWritableDirectory(dir);
+    recorder = std::make_unique<core::TrajectoryRecorder>(dir, model.config().name, controller->name());
+  }
+
+  core::RunOptions options;
+  options.episodes = args.episodes;
+  options.seed = args.seed_given ? args.seed : model.config().seed;
+  ProgressBar progress(::isatty(STDERR_FILENO));
+  const core::RunResult run = core::RunEpisodes(
+      model, controller.get(), options, recorder.get(),
+      [&progress](std::int64_t d, std::int64_t t) { progress(d, t); });
+
+  const core::RunSummary summary = core::Summarise(run);
+  nlohmann::json j;
+  j["controller"] = controller->name();
+  j["safety"] = args.safety;
+  j["scenario"] = model.config().name;
+  j["scenario_file"] = args.scenario;
+  j["seed"] = options.seed;
+  j["episodes"] = args.episodes;
+  core::WriteSummaryJson(summary, run, &j);
+  core::WriteStructureBreakdown(model, run, &j["structure_collisions_by_component"]);
+  nlohmann::json stats = nlohmann::json::object();
+  controller->WriteStats(&stats);
+  j["controller_stats"] = stats;
+
+  WriteEpisodesCsv(args.out + "/episodes.csv", model, run);
+  io::WriteFileAtomically(args.out + "/summary.json", j.dump(2) + "\n");
+  std::cout << core::FormatSummaryTable(
+      summary, run,
+      controller->name() + " on " + model.config().name + ": " + std::to_string(args.episodes) +
+          " episodes, seed " + std::to_string(options.seed) + ", safety " + args.safety);
+  std::cout << "wrote " << args.out << "/summary.json, " << args.out << "/episodes.csv"
+            << (args.record ? ", " + args.out + "/trajectories/" : "") << "\n";
+  return 0;
+}
+
+}  // namespace
+
+void RegisterRun(CLI::App* root, CommandList* commands) {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* app = root->add_subcommand("run", "Fly a controller through seeded episodes");
+  app->add_option("--scenario", args->scenario, "scenario file")->required();
+  app->add_option("--controller", args->controller,
+                  "straight | potential")->required();
+  app->add_option("--safety", args->safety, "safety layer")->check(CLI::IsMember({"none"}))
+      ->capture_default_str();
+  app->add_option("--episodes", args->episodes, "number of episodes")->capture_default_str();
+  app->add_option("--seed", args->seed, "episode seed (default: the scenario's)")
+      ->each([args](const std::string&) { args->seed_given = true; });
+  app->add_option("--out", args->out, "output directory")->required();
+  app->add_flag("--record", args->record, "write one trajectory JSONL per episode");
+  commands->push_back({app, [args]() { return Run(*args); }});
+}
+
+}  // namespace vp::apps

@@ -1,0 +1,13 @@
+# vp::core: the scenario model, the 10 Hz simulator, observations, the controller interface,
+# batched environments, the episode runner, metrics and trajectory recording.
+add_library(vp_core
+  scenario.cc
+  simulator.cc
+  observation.cc
+  vector_env.cc
+  runner.cc
+  metrics.cc
+  trajectory_recorder.cc)
+add_library(vp::core ALIAS vp_core)
+target_include_directories(vp_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+target_link_libraries(vp_core PUBLIC vp::geometry vp::io nlohmann_json::nlohmann_json)

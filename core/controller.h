@@ -1,0 +1,48 @@
+#pragma once
+/// The one interface through which every controller flies the simulator: reactive baselines,
+/// OMPL planners, learned policies, and the safety layer (a Controller wrapping a Controller).
+///
+/// Per step the runner calls Act() once for all UAVs of an episode: classical controllers read
+/// the full state through the model (centralised knowledge), learned ones read the observation
+/// that core/ built (decentralised, SPEC section 4). A controller that plans at the start of an
+/// episode does so in BeginEpisode().
+
+#include "core/observation.h"
+#include "core/state.h"
+
+#include <nlohmann/json_fwd.hpp>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace vp::core {
+
+class Controller {
+ public:
+  virtual ~Controller() = default;
+
+  /// The name as given on the command line, e.g. "potential" or "ompl:SST".
+  virtual std::string name() const = 0;
+
+  /// True if Act() needs `observation` (the runner builds it only then).
+  virtual bool needs_observation() const { return false; }
+
+  /// Start of an episode: the state after ResetEpisode.
+  virtual void BeginEpisode(const Model& model, const EpisodeState& state) {}
+
+  /// Writes one commanded acceleration (m/s^2, world frame) per UAV into `actions`
+  /// (size = number of UAVs; entries of inactive UAVs are ignored). `observation` is null
+  /// unless needs_observation(). Must not throw for numerical trouble: NaN/Inf commands are
+  /// counted by the simulator and replaced by hovering.
+  virtual void Act(const Model& model, const EpisodeState& state, const Observation* observation,
+                   std::vector<Vec3>* actions) = 0;
+
+  /// After the last step of an episode.
+  virtual void EndEpisode(const Model& model, const EpisodeState& state) {}
+
+  /// Adds the controller's own figures (planning times, solver counts, ...) to summary.json.
+  virtual void WriteStats(nlohmann::json* stats) const {}
+};
+
+}  // namespace vp::core

@@ -1,0 +1,85 @@
+#pragma once
+/// The immutable scenario model: every parameter of the paper's Table I and SPEC section 2,
+/// plus the vertiport structure it flies around. Built once, shared (const) by the simulator,
+/// every controller and every environment of a batch.
+
+#include "geometry/vertiport_structure.h"
+
+#include <cstdint>
+#include <string>
+
+namespace vp::core {
+
+using geometry::Vec3;
+
+/// Reward constants of paper eq. 3, per UAV per step.
+struct RewardConfig {
+  double success = 100.0;     ///< on the step the mission succeeds
+  double collision = -100.0;  ///< on the step the UAV collides (its mission ends)
+  double boundary = -100.0;   ///< every step the UAV centre is outside the airspace
+  double limit = -1.0;        ///< commanded |a| > a_max or resulting |v| > v_max
+  double step = -2.0;         ///< every step of an active mission
+  double progress = 1.0;      ///< the distance to the destination decreased this step
+};
+
+/// Plain config struct with the paper's defaults; Load() validates every field.
+struct ScenarioConfig {
+  std::string name = "paper";
+  std::string vertiport_file = "data/vertiport.yaml";  ///< resolved relative to the scenario file
+  std::uint64_t seed = 1;       ///< default episode seed (the CLI's --seed overrides)
+
+  double dt = 0.1;              ///< s, control period (10 Hz)
+  int horizon_steps = 500;      ///< steps per episode (50 s)
+  Vec3 airspace_lo{-5.0, -5.0, 0.0};  ///< m, UAV centres must stay inside
+  Vec3 airspace_hi{5.0, 5.0, 5.0};
+
+  int num_uavs = 6;
+  double uav_radius = 0.1;      ///< m
+  double v_max = 1.0;           ///< m/s
+  double a_max = 1.0;           ///< m/s^2
+  double landing_probability = 0.5;  ///< chance that a UAV's mission is a landing
+
+  int num_nces = 4;
+  double nce_radius = 0.25;     ///< m
+  double nce_speed = 0.1;       ///< m/s, random waypoint model
+
+  double delta = 0.1;           ///< m, collision margin
+  double eps_dis = 0.1;         ///< m, success distance
+  double eps_spd = 0.2;         ///< m/s, success speed
+  double sensing_range = 3.0;   ///< m, surface distance within which entities are observed
+
+  RewardConfig reward;
+};
+
+/// Reads a scenario file; throws io::ConfigError naming file, field and value.
+ScenarioConfig LoadScenarioConfig(const std::string& path);
+
+/// Everything fixed for a run: config plus loaded structure and derived constants.
+class Model {
+ public:
+  /// Validates cross-field constraints (more UAVs than pads or grid points, ...).
+  Model(ScenarioConfig config, geometry::VertiportStructure structure);
+  /// Loads the scenario and the vertiport file it names.
+  static Model Load(const std::string& scenario_path);
+
+  const ScenarioConfig& config() const { return config_; }
+  const geometry::VertiportStructure& structure() const { return structure_; }
+  int num_components() const { return static_cast<int>(structure_.components().size()); }
+
+  /// UAV-structure collision threshold on the centre gap: r_uav + delta.
+  double structure_threshold() const { return config_.uav_radius + config_.delta; }
+  double uav_uav_threshold() const { return 2.0 * config_.uav_radius + config_.delta; }
+  double uav_nce_threshold() const { return config_.uav_radius + config_.nce_radius + config_.delta; }
+
+  /// Structure bounding box grown by the structure threshold: a UAV centre outside it cannot
+  /// collide with any component (cheap broad phase for the hot path).
+  const Vec3& structure_reach_lo() const { return reach_lo_; }
+  const Vec3& structure_reach_hi() const { return reach_hi_; }
+
+ private:
+  ScenarioConfig config_;
+  geometry::VertiportStructure structure_;
+  Vec3 reach_lo_, reach_hi_;
+};
+
+}  // namespace vp::core

@@ -1,0 +1,8 @@
+# Google Benchmark targets: build Release and run them by hand (README, "Performance").
+find_package(benchmark REQUIRED)
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc)
+foreach(source ${bench_sources})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE vp::geometry vp::core vp::planners benchmark::benchmark)
+endforeach()
