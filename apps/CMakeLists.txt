@@ -1,12 +1,14 @@
-# The one `vertiport` binary with its subcommands.
-add_executable(vertiport
-  main.cc
-  geometry_distances_command.cc
-  validate_geometry_command.cc
-  export_octomap_command.cc
-  run_command.cc
-  controller_factory.cc)
+# The one `vertiport` binary; every *_command.cc registers one subcommand.
+file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_command.cc)
+add_executable(vertiport main.cc controller_factory.cc ${command_sources})
 target_include_directories(vertiport PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(vertiport PRIVATE vp::geometry vp::geometry_exact vp::core vp::planners CLI11::CLI11)
+if(TARGET vp::safety)
+  target_link_libraries(vertiport PRIVATE vp::safety)
+endif()
+if(TARGET vp::learning)
+  target_link_libraries(vertiport PRIVATE vp::learning)
+  target_compile_definitions(vertiport PRIVATE VP_WITH_LEARNING=1)
+endif()
 install(TARGETS vertiport RUNTIME DESTINATION bin)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/data/ DESTINATION share/vertiport/data)

@@ -44,3 +44,5 @@ void RegisterGeometryDistances(CLI::App* root, CommandList* commands) {
 }
 
 }  // namespace vp::apps
+
+VP_REGISTER_COMMAND(20, vp::apps::RegisterGeometryDistances);

@@ -149,3 +149,5 @@ void RegisterRun(CLI::App* root, CommandList* commands) {
 }
 
 }  // namespace vp::apps
+
+VP_REGISTER_COMMAND(40, vp::apps::RegisterRun);

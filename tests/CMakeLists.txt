@@ -12,6 +12,13 @@ endfunction()
 
 vp_add_test_folder(geometry vp::geometry vp::geometry_exact)
 vp_add_test_folder(core vp::core vp::planners)
+vp_add_test_folder(planners vp::core vp::planners)
+if(TARGET vp::safety)
+  vp_add_test_folder(safety vp::core vp::planners vp::safety)
+endif()
+if(TARGET vp::learning)
+  vp_add_test_folder(learning vp::core vp::planners vp::learning)
+endif()
 
 if(VP_BUILD_BENCHMARKS)
   add_subdirectory(bench)
