@@ -30,7 +30,8 @@ class StructureOccupancy {
   StructureOccupancy& operator=(StructureOccupancy&&) noexcept;
 
   const OccupancyOptions& options() const;
-  /// True if the voxel containing p is occupied (conservatively near the inflated structure).
+  /// True if the voxel containing p (m, world frame) is occupied, i.e. conservatively near the
+  /// inflated structure. O(1), thread-safe. A point with a NaN coordinate reads as occupied.
   bool IsOccupied(const Vec3& p) const;
   /// Number of occupied leaf voxels at full resolution.
   std::size_t NumOccupiedVoxels() const;
