@@ -7,7 +7,8 @@ add_library(vp_core
   vector_env.cc
   runner.cc
   metrics.cc
-  trajectory_recorder.cc)
+  trajectory_recorder.cc
+  demonstrations.cc)
 add_library(vp::core ALIAS vp_core)
 target_include_directories(vp_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(vp_core PUBLIC vp::geometry vp::io nlohmann_json::nlohmann_json)

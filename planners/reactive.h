@@ -39,7 +39,7 @@ struct PotentialConfig {
   TrackingGains gains;
   double uav_influence = 0.7;        ///< m of surface distance where UAVs start to repel
   double nce_influence = 0.9;        ///< m, NCEs (predicted 1 s ahead) repel from here
-  double structure_influence = 0.35; ///< m, components repel from here
+  double structure_influence = 0.12; ///< m, components repel from here (< the corridor's 0.2 m)
   double repulsion_speed = 1.2;      ///< m/s of repulsive velocity at contact
   double tangential_ratio = 0.5;     ///< sideways share of UAV-UAV repulsion (breaks symmetry)
   bool lower_pad_approach = true;    ///< route lower-pad missions through a side waypoint

@@ -1,0 +1,57 @@
+// `vertiport demos`: fly an expert controller and record, for every step of its successful
+// missions, the learned policies' observation and the applied action (core/demonstrations.h).
+
+#include "apps/command.h"
+#include "apps/controller_factory.h"
+#include "core/demonstrations.h"
+#include "core/io/atomic_file.h"
+#include "core/io/config_reader.h"
+#include "core/metrics.h"
+
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+namespace vp::apps {
+
+void RegisterDemos(CLI::App* root, CommandList* commands) {
+  struct Args {
+    std::string controller, scenario, out;
+    std::int64_t episodes = 100;
+    std::uint64_t seed = 1;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* app = root->add_subcommand("demos", "Record expert demonstrations for behaviour cloning");
+  app->add_option("--controller", args->controller, "expert controller, e.g. ompl:SST or potential")->required();
+  app->add_option("--scenario", args->scenario, "scenario file")->required();
+  app->add_option("--episodes", args->episodes, "episodes to fly")->capture_default_str();
+  app->add_option("--seed", args->seed, "episode seed")->capture_default_str();
+  app->add_option("--out", args->out, "demonstrations file to write")->required();
+  commands->push_back({app, [args]() {
+    if (args->episodes <= 0) {
+      throw io::ConfigError("--episodes: value " + std::to_string(args->episodes) + " must be > 0");
+    }
+    const core::Model model = core::Model::Load(args->scenario);
+    std::unique_ptr<core::Controller> controller = MakeController(args->controller, model);
+    const auto parent = std::filesystem::path(args->out).parent_path();
+    if (!parent.empty()) io::EnsureWritableDirectory(parent.string());
+    core::DemonstrationRecorder recorder;
+    core::RunOptions options;
+    options.episodes = args->episodes;
+    options.seed = args->seed;
+    const core::RunResult run = core::RunEpisodes(model, controller.get(), options, &recorder);
+    core::WriteDemonstrations(args->out, recorder.demonstrations());
+    const core::RunSummary s = core::Summarise(run);
+    const core::Interval ci = core::WilsonInterval(s.successes, s.uav_missions);
+    std::cout << "demonstrator " << controller->name() << ": " << s.successes << " / "
+              << s.uav_missions << " missions succeeded (" << 100.0 * s.successes / s.uav_missions
+              << " %, 95 % Wilson [" << 100.0 * ci.lo << ", " << 100.0 * ci.hi << "])\n"
+              << "wrote " << recorder.demonstrations().size() << " UAV steps of "
+              << recorder.missions_kept() << " successful missions to " << args->out << "\n";
+    return 0;
+  }});
+}
+
+}  // namespace vp::apps
+
+VP_REGISTER_COMMAND(50, vp::apps::RegisterDemos);

@@ -1,0 +1,52 @@
+// `vertiport train`: PPO-GAE training of the DREAM or NNO policy (learning/ must be built).
+
+#include "apps/command.h"
+
+#ifdef VP_WITH_LEARNING
+#include "core/io/config_reader.h"
+#include "learning/trainer.h"
+
+#include <unistd.h>
+
+#include <iostream>
+#include <memory>
+
+namespace vp::apps {
+
+void RegisterTrain(CLI::App* root, CommandList* commands) {
+  struct Args {
+    std::string algo = "dream";
+    std::string config;
+    learning::TrainRequest request;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* app = root->add_subcommand("train", "Train a DREAM (DeepSet) or NNO policy with PPO-GAE");
+  app->add_option("--algo", args->algo, "dream | nno")->check(CLI::IsMember({"dream", "nno"}))->required();
+  app->add_option("--scenario", args->request.scenario, "scenario file")->required();
+  app->add_option("--steps", args->request.env_steps, "environment steps to train for")->required();
+  app->add_option("--seed", args->request.seed, "training seed")->capture_default_str();
+  app->add_option("--out", args->request.out_dir, "output directory")->required();
+  app->add_option("--config", args->config, "training config YAML (default: Table I values)");
+  app->add_flag("--resume", args->request.resume, "continue from OUT/checkpoint");
+  app->add_option("--bc", args->request.bc_demos, "demonstrations file for a behaviour-cloning warm start");
+  commands->push_back({app, [args]() {
+    learning::TrainConfig config;
+    if (!args->config.empty()) config = learning::LoadTrainConfig(args->config);
+    if (!args->config.empty() && config.algo != args->algo) {
+      throw io::ConfigError(args->config + ": algo: value '" + config.algo +
+                            "' contradicts --algo " + args->algo);
+    }
+    config.algo = args->algo;
+    args->request.progress = true;
+    const learning::TrainOutcome out = learning::Train(config, args->request);
+    std::cout << (out.diverged ? "stopped (diverged)" : "done") << ": " << out.iterations
+              << " iterations, " << out.env_steps << " env steps, " << out.agent_steps
+              << " agent steps in " << out.wall_time_s << " s; policy " << out.policy_path << "\n";
+    return out.diverged ? 1 : 0;
+  }});
+}
+
+}  // namespace vp::apps
+
+VP_REGISTER_COMMAND(70, vp::apps::RegisterTrain);
+#endif

@@ -1,0 +1,6 @@
+# vp::learning: DeepSet-PPO-GAE (DREAM) and the NNO baseline with LibTorch. Torch headers stay
+# inside this folder's sources; the public headers (trainer.h, learned_controller.h) are plain.
+add_library(vp_learning policy_net.cc trainer.cc behaviour_cloning.cc learned_controller.cc)
+add_library(vp::learning ALIAS vp_learning)
+target_include_directories(vp_learning PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+target_link_libraries(vp_learning PUBLIC vp::core ${TORCH_LIBRARIES})

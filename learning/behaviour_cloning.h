@@ -1,0 +1,40 @@
+#pragma once
+/// Behaviour-cloning warm start: regress the policy mean onto expert actions (the actions the
+/// expert applied, inside the a_max ball) from demonstrations recorded by `vertiport demos`.
+/// Internal to learning/ (includes torch).
+
+#include "core/observation.h"
+#include "core/rng.h"
+#include "learning/policy_net.h"
+#include "learning/trainer.h"
+
+#include <string>
+#include <vector>
+
+namespace vp::learning {
+
+/// Demonstrations as one observation row per sample plus the expert's applied action.
+struct DemoSet {
+  core::Observation obs;
+  std::vector<float> actions;  ///< 3 per sample, m/s^2
+  std::size_t size() const { return actions.size() / 3; }
+};
+
+/// Reads a demonstrations file (core/demonstrations.h format) keeping only the entities
+/// within `sensing_range` so the observation matches what the policy will see.
+DemoSet LoadDemoSet(const std::string& path, double sensing_range);
+
+struct BcReport {
+  std::int64_t samples = 0;
+  double first_loss = 0.0, last_loss = 0.0;  ///< mean squared action error, first/last epoch
+  double wall_time_s = 0.0;
+};
+
+/// Fits the normaliser on the demonstrations, then trains the actor mean for
+/// config.bc_epochs epochs (Adam, config.bc_learning_rate, config.bc_minibatch).
+BcReport BehaviourClone(PolicyNet& net, const DemoSet& demos, const TrainConfig& config,
+                        core::Rng* rng);
+BcReport BehaviourClone(PolicyNet& net, const std::string& demos_path, const TrainConfig& config,
+                        core::Rng* rng);
+
+}  // namespace vp::learning

@@ -1,0 +1,83 @@
+#include "learning/learned_controller.h"
+
+#include "learning/policy_net.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace vp::learning {
+namespace {
+
+class LearnedController : public core::Controller {
+ public:
+  LearnedController(std::string name, PolicyNet net) : name_(std::move(name)), net_(std::move(net)) {
+    net_->eval();
+    options_.sensing_range = net_->config().sensing_range;
+  }
+
+  std::string name() const override { return name_; }
+
+  void Act(const core::Model& model, const core::EpisodeState& state, const core::Observation*,
+           std::vector<core::Vec3>* actions) override {
+    // The policy's own sensing range (it may differ from the scenario's).
+    const auto t0 = std::chrono::steady_clock::now();
+    obs_.Clear();
+    for (int i = 0; i < static_cast<int>(state.uavs.size()); ++i) {
+      if (state.uavs[i].active()) core::AppendAgentObservation(model, state, i, &obs_, options_);
+    }
+    if (obs_.num_agents == 0) return;
+    torch::NoGradGuard no_grad;
+    const torch::Tensor mean = net_->Forward(MakeBatch(obs_)).first.contiguous();
+    const float* m = mean.data_ptr<float>();
+    const double a_max = model.config().a_max;
+    for (int a = 0; a < obs_.num_agents; ++a) {
+      core::Vec3 cmd(m[3 * a], m[3 * a + 1], m[3 * a + 2]);
+      const double n = cmd.norm();
+      if (n > a_max) cmd *= a_max / n;  // the same projection as in training
+      (*actions)[obs_.agent_uav[a]] = cmd;
+    }
+    latencies_us_.push_back(
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() /
+        obs_.num_agents);
+  }
+
+  void WriteStats(nlohmann::json* stats) const override {
+    std::vector<double> v = latencies_us_;
+    if (v.empty()) return;
+    std::sort(v.begin(), v.end());
+    auto q = [&](double p) { return v[static_cast<std::size_t>(p * (v.size() - 1))]; };
+    (*stats)["inference_us_per_uav"] = {{"p50", q(0.5)}, {"p99", q(0.99)}, {"max", v.back()}};
+    (*stats)["policy_sensing_range_m"] = options_.sensing_range;
+  }
+
+ private:
+  std::string name_;
+  PolicyNet net_;
+  core::ObservationOptions options_;
+  core::Observation obs_;
+  std::vector<double> latencies_us_;
+};
+
+}  // namespace
+
+std::unique_ptr<core::Controller> MakeLearnedController(const std::string& name, int threads) {
+  const auto colon = name.find(':');
+  if (colon == std::string::npos) return nullptr;
+  const std::string kind = name.substr(0, colon);
+  EncoderKind expected;
+  if (kind == "dream") {
+    expected = EncoderKind::kDeepSet;
+  } else if (kind == "nno") {
+    expected = EncoderKind::kNno;
+  } else {
+    return nullptr;
+  }
+  torch::set_num_threads(threads);
+  PolicyNet net = LoadPolicy(name.substr(colon + 1), &expected);
+  return std::make_unique<LearnedController>(name, std::move(net));
+}
+
+}  // namespace vp::learning

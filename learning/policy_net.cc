@@ -1,0 +1,250 @@
+#include "learning/policy_net.h"
+
+#include "core/io/atomic_file.h"
+#include "core/io/config_reader.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <unistd.h>
+
+namespace vp::learning {
+namespace {
+
+constexpr int kOwnState = 6;  // p_i, v_i: ego features [3, 9)
+constexpr double kClip = 10.0;  // normalised inputs are clipped to +-kClip
+constexpr std::int64_t kFileVersion = 1;
+
+torch::nn::Sequential Mlp(int in, int h1, int h2, int out, double last_gain) {
+  torch::nn::Sequential net(torch::nn::Linear(in, h1), torch::nn::ReLU(),
+                            torch::nn::Linear(h1, h2), torch::nn::ReLU(),
+                            torch::nn::Linear(h2, out));
+  // Orthogonal initialisation (the usual PPO recipe); small last layer for the actor.
+  int layer = 0;
+  for (auto& m : net->modules(/*include_self=*/false)) {
+    if (auto* lin = m->as<torch::nn::Linear>()) {
+      const double gain = (++layer == 3) ? last_gain : std::sqrt(2.0);
+      torch::nn::init::orthogonal_(lin->weight, gain);
+      torch::nn::init::zeros_(lin->bias);
+    }
+  }
+  return net;
+}
+
+int HeadInput(const NetConfig& c) {
+  return core::kEgoFeatures +
+         (c.encoder == EncoderKind::kDeepSet ? c.embedding : c.nno_k * core::kEntityFeatures);
+}
+
+// Merges batch moments into running ones (Chan et al.).
+void Merge(torch::Tensor& mean, torch::Tensor& var, torch::Tensor& count, const torch::Tensor& x) {
+  if (x.size(0) == 0) return;
+  const torch::Tensor xd = x.to(torch::kFloat64);
+  const double n = static_cast<double>(x.size(0));
+  const torch::Tensor bm = xd.mean(0);
+  const torch::Tensor bv = xd.var(0, /*unbiased=*/false);
+  const double c = count.item<double>();
+  const double total = c + n;
+  const torch::Tensor delta = bm - mean;
+  mean.add_(delta * (n / total));
+  var.copy_((var * c + bv * n + delta.pow(2) * (c * n / total)) / total);
+  count.fill_(total);
+}
+
+}  // namespace
+
+const char* ToString(EncoderKind kind) { return kind == EncoderKind::kDeepSet ? "dream" : "nno"; }
+
+ObsBatch MakeBatch(const core::Observation& obs, const std::vector<int>& rows_in) {
+  std::vector<int> rows = rows_in;
+  if (rows.empty()) {
+    rows.resize(obs.num_agents);
+    for (int a = 0; a < obs.num_agents; ++a) rows[a] = a;
+  }
+  const std::int64_t b = static_cast<std::int64_t>(rows.size());
+  std::int64_t e = 0;
+  for (int a : rows) e += obs.num_entities(a);
+  ObsBatch out;
+  out.ego = torch::empty({b, core::kEgoFeatures});
+  out.entities = torch::empty({e, core::kEntityFeatures});
+  out.entity_agent = torch::empty({e}, torch::kInt64);
+  out.counts = torch::empty({b});
+  float* ego = out.ego.data_ptr<float>();
+  float* ent = out.entities.data_ptr<float>();
+  std::int64_t* owner = out.entity_agent.data_ptr<std::int64_t>();
+  float* counts = out.counts.data_ptr<float>();
+  for (std::int64_t i = 0; i < b; ++i) {
+    const int a = rows[i];
+    std::copy(obs.ego_of(a), obs.ego_of(a) + core::kEgoFeatures, ego + i * core::kEgoFeatures);
+    const int n = obs.num_entities(a);
+    if (n > 0) std::copy(obs.entity(a, 0), obs.entity(a, 0) + n * core::kEntityFeatures, ent);
+    ent += n * core::kEntityFeatures;
+    for (int k = 0; k < n; ++k) *owner++ = i;
+    counts[i] = static_cast<float>(n);
+  }
+  return out;
+}
+
+PolicyNetImpl::PolicyNetImpl(const NetConfig& config) : config_(config) {
+  if (config_.encoder == EncoderKind::kDeepSet) {
+    phi_ = register_module("phi", Mlp(kOwnState + core::kEntityFeatures, config_.hidden1,
+                                      config_.hidden2, config_.embedding, std::sqrt(2.0)));
+  }
+  actor_ = register_module("actor", Mlp(HeadInput(config_), config_.hidden1, config_.hidden2, 3, 0.01));
+  critic_ = register_module("critic", Mlp(HeadInput(config_), config_.hidden1, config_.hidden2, 1, 1.0));
+  log_std = register_parameter("log_std", torch::full({3}, config_.init_log_std));
+  auto opts = torch::TensorOptions().dtype(torch::kFloat64);
+  ego_mean_ = register_buffer("ego_mean", torch::zeros({core::kEgoFeatures}, opts));
+  ego_var_ = register_buffer("ego_var", torch::ones({core::kEgoFeatures}, opts));
+  ego_count_ = register_buffer("ego_count", torch::zeros({1}, opts));
+  ent_mean_ = register_buffer("ent_mean", torch::zeros({core::kEntityFeatures}, opts));
+  ent_var_ = register_buffer("ent_var", torch::ones({core::kEntityFeatures}, opts));
+  ent_count_ = register_buffer("ent_count", torch::zeros({1}, opts));
+  // Architecture as buffers so that a file says what it holds.
+  register_buffer("arch", torch::tensor({kFileVersion, static_cast<std::int64_t>(config_.encoder),
+                                         static_cast<std::int64_t>(config_.pooling),
+                                         std::int64_t(config_.hidden1), std::int64_t(config_.hidden2),
+                                         std::int64_t(config_.embedding), std::int64_t(config_.nno_k),
+                                         std::int64_t(core::kEgoFeatures),
+                                         std::int64_t(core::kEntityFeatures)}));
+  register_buffer("arch_real", torch::tensor({config_.sensing_range, config_.init_log_std},
+                                             torch::kFloat64));
+}
+
+void PolicyNetImpl::UpdateNormalizer(const ObsBatch& batch) {
+  torch::NoGradGuard no_grad;
+  Merge(ego_mean_, ego_var_, ego_count_, batch.ego);
+  Merge(ent_mean_, ent_var_, ent_count_, batch.entities);
+}
+
+torch::Tensor PolicyNetImpl::NormEgo(const torch::Tensor& ego) const {
+  const auto mean = ego_mean_.to(torch::kFloat32);
+  const auto std = (ego_var_ + 1e-8).sqrt().to(torch::kFloat32);
+  return ((ego - mean) / std).clamp(-kClip, kClip);
+}
+
+torch::Tensor PolicyNetImpl::NormEntities(const torch::Tensor& entities) const {
+  const auto mean = ent_mean_.to(torch::kFloat32);
+  const auto std = (ent_var_ + 1e-8).sqrt().to(torch::kFloat32);
+  return ((entities - mean) / std).clamp(-kClip, kClip);
+}
+
+torch::Tensor PolicyNetImpl::Embed(const ObsBatch& batch) {
+  const torch::Tensor ego = NormEgo(batch.ego);
+  const std::int64_t b = batch.size();
+  const torch::Tensor ent = NormEntities(batch.entities);
+  const torch::Tensor own = ego.index_select(0, batch.entity_agent).slice(1, 3, 3 + kOwnState);
+  const torch::Tensor h = phi_->forward(torch::cat({own, ent}, 1));
+  torch::Tensor pooled = torch::zeros({b, config_.embedding});
+  if (config_.pooling == Pooling::kMax) {
+    // An agent that sees nothing keeps the zero embedding (no -inf from an empty max).
+    if (h.size(0) > 0) {
+      const auto index = batch.entity_agent.unsqueeze(1).expand_as(h);
+      pooled = pooled.scatter_reduce(0, index, h, "amax", /*include_self=*/false);
+    }
+  } else {
+    pooled = pooled.index_add(0, batch.entity_agent, h);
+    if (config_.pooling == Pooling::kMean) {
+      // Empty sets: 0 / 1 = the zero embedding, never NaN.
+      pooled = pooled / batch.counts.clamp_min(1.0).unsqueeze(1);
+    }
+  }
+  return pooled;
+}
+
+torch::Tensor PolicyNetImpl::Features(const ObsBatch& batch) {
+  const torch::Tensor ego = NormEgo(batch.ego);
+  if (config_.encoder == EncoderKind::kDeepSet) return torch::cat({ego, Embed(batch)}, 1);
+  // NNO: slot j of agent a holds its j-th nearest entity (entities arrive nearest first).
+  const std::int64_t b = batch.size();
+  const int k = config_.nno_k;
+  const torch::Tensor ent = NormEntities(batch.entities);
+  torch::Tensor slots = torch::zeros({b * k, core::kEntityFeatures});
+  const std::int64_t e = batch.entities.size(0);
+  if (e > 0) {
+    // Rank of each entity within its agent: position minus the agent's first entity index.
+    const torch::Tensor counts = batch.counts.to(torch::kInt64);
+    const torch::Tensor starts = torch::cumsum(counts, 0) - counts;
+    const torch::Tensor rank = torch::arange(e) - starts.index_select(0, batch.entity_agent);
+    const torch::Tensor keep = rank < k;
+    const torch::Tensor target = batch.entity_agent.masked_select(keep) * k + rank.masked_select(keep);
+    slots = slots.index_copy(0, target, ent.index({keep}));
+  }
+  return torch::cat({ego, slots.view({b, k * core::kEntityFeatures})}, 1);
+}
+
+std::pair<torch::Tensor, torch::Tensor> PolicyNetImpl::Forward(const ObsBatch& batch) {
+  const torch::Tensor x = Features(batch);
+  return {actor_->forward(x), critic_->forward(x).squeeze(1)};
+}
+
+torch::Tensor GaussianLogProb(const torch::Tensor& u, const torch::Tensor& mean,
+                              const torch::Tensor& log_std) {
+  const double log_sqrt_2pi = 0.5 * std::log(2.0 * M_PI);
+  const torch::Tensor z = (u - mean) * torch::exp(-log_std);
+  return (-0.5 * z.pow(2) - log_std - log_sqrt_2pi).sum(1);
+}
+
+void SavePolicy(PolicyNet& net, const std::string& path) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  try {
+    torch::save(net, tmp);
+  } catch (const c10::Error& e) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path + ": cannot write policy (" + e.what_without_backtrace() + ")");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path + ": cannot write policy (rename failed)");
+  }
+}
+
+PolicyNet LoadPolicy(const std::string& path, const EncoderKind* expected) {
+  if (!std::filesystem::is_regular_file(path)) {
+    throw io::ConfigError(path + ": policy file not found");
+  }
+  // Read the architecture first, then build the matching net and load everything.
+  torch::serialize::InputArchive archive;
+  torch::Tensor arch, arch_real;
+  try {
+    archive.load_from(path);
+    archive.read("arch", arch, /*is_buffer=*/true);
+    archive.read("arch_real", arch_real, /*is_buffer=*/true);
+  } catch (const c10::Error&) {
+    throw io::ConfigError(path + ": not a vertiport policy file (no architecture record)");
+  }
+  if (arch.numel() != 9 || arch[0].item<std::int64_t>() != kFileVersion) {
+    throw io::ConfigError(path + ": unsupported policy file version");
+  }
+  NetConfig c;
+  c.encoder = static_cast<EncoderKind>(arch[1].item<std::int64_t>());
+  c.pooling = static_cast<Pooling>(arch[2].item<std::int64_t>());
+  c.hidden1 = static_cast<int>(arch[3].item<std::int64_t>());
+  c.hidden2 = static_cast<int>(arch[4].item<std::int64_t>());
+  c.embedding = static_cast<int>(arch[5].item<std::int64_t>());
+  c.nno_k = static_cast<int>(arch[6].item<std::int64_t>());
+  c.sensing_range = arch_real[0].item<double>();
+  c.init_log_std = arch_real[1].item<double>();
+  if (expected && *expected != c.encoder) {
+    throw io::ConfigError(path + ": is a " + ToString(c.encoder) + " policy, not a " +
+                          ToString(*expected) + " policy");
+  }
+  if (arch[7].item<std::int64_t>() != core::kEgoFeatures ||
+      arch[8].item<std::int64_t>() != core::kEntityFeatures) {
+    throw io::ConfigError(path + ": trained for observations of " +
+                          std::to_string(arch[7].item<std::int64_t>()) + " ego / " +
+                          std::to_string(arch[8].item<std::int64_t>()) +
+                          " entity features; this build has " + std::to_string(core::kEgoFeatures) +
+                          " / " + std::to_string(core::kEntityFeatures));
+  }
+  PolicyNet net(c);
+  try {
+    torch::load(net, path);
+  } catch (const c10::Error& e) {
+    throw io::ConfigError(path + ": policy file does not match its architecture (" +
+                          e.what_without_backtrace() + ")");
+  }
+  return net;
+}
+
+}  // namespace vp::learning

@@ -1,0 +1,88 @@
+#pragma once
+/// LibTorch networks of the learned controllers. Internal to learning/: this header includes
+/// torch and must never be included from another module's header.
+///
+///   DREAM: DeepSet encoder phi: [p_i, v_i, o_k] (6 + 15) -> 128 -> 256 -> 10 (ReLU), pooled over
+///          the observed set (mean by default; sum, max), then actor/critic heads
+///          [destination - p, p, v, embedding] (9 + 10) -> 128 -> 256 -> 3 | 1.
+///   NNO:   the k nearest entities' features (k x 15, nearest first, zero-padded), concatenated
+///          with the ego vector, through the same heads: the encoder is the only difference.
+/// Inputs are normalised with running statistics kept as buffers, so they travel with the model.
+
+#include "core/observation.h"
+
+#include <torch/torch.h>
+
+#include <string>
+#include <vector>
+
+namespace vp::learning {
+
+enum class EncoderKind : std::int64_t { kDeepSet = 0, kNno = 1 };
+enum class Pooling : std::int64_t { kMean = 0, kSum = 1, kMax = 2 };
+
+const char* ToString(EncoderKind kind);
+
+/// Architecture; stored in the policy file and checked on load.
+struct NetConfig {
+  EncoderKind encoder = EncoderKind::kDeepSet;
+  Pooling pooling = Pooling::kMean;
+  int hidden1 = 128;
+  int hidden2 = 256;
+  int embedding = 10;         ///< DeepSet output size
+  int nno_k = 5;              ///< NNO: entities kept
+  double sensing_range = 3.0; ///< m, observation range the policy was trained with
+  double init_log_std = -0.5; ///< initial log standard deviation of the Gaussian policy
+};
+
+/// A batch of agents' observations as tensors (normalisation happens inside the net).
+struct ObsBatch {
+  torch::Tensor ego;           ///< B x kEgoFeatures
+  torch::Tensor entities;      ///< E x kEntityFeatures, agents' entities concatenated
+  torch::Tensor entity_agent;  ///< E, int64: agent row of each entity
+  torch::Tensor counts;        ///< B, float: entities per agent
+  std::int64_t size() const { return ego.size(0); }
+};
+
+/// Builds an ObsBatch from agent rows `rows` of an observation (all rows if empty).
+ObsBatch MakeBatch(const core::Observation& obs, const std::vector<int>& rows = {});
+
+class PolicyNetImpl : public torch::nn::Module {
+ public:
+  explicit PolicyNetImpl(const NetConfig& config);
+
+  /// Gaussian mean (B x 3, m/s^2 before projection onto the a_max ball) and value (B).
+  std::pair<torch::Tensor, torch::Tensor> Forward(const ObsBatch& batch);
+  /// The set embedding (B x embedding) of a DeepSet net, for tests.
+  torch::Tensor Embed(const ObsBatch& batch);
+
+  /// Adds a batch to the running normalisation statistics.
+  void UpdateNormalizer(const ObsBatch& batch);
+
+  const NetConfig& config() const { return config_; }
+  torch::Tensor log_std;  ///< 3, state-independent
+
+ private:
+  torch::Tensor NormEgo(const torch::Tensor& ego) const;
+  torch::Tensor NormEntities(const torch::Tensor& entities) const;
+  torch::Tensor Features(const ObsBatch& batch);  // head input
+
+  NetConfig config_;
+  torch::nn::Sequential phi_{nullptr}, actor_{nullptr}, critic_{nullptr};
+  // Running statistics (Chan et al. parallel update), as buffers so save/load carries them.
+  torch::Tensor ego_mean_, ego_var_, ego_count_;
+  torch::Tensor ent_mean_, ent_var_, ent_count_;
+};
+TORCH_MODULE(PolicyNet);
+
+/// Writes the net (parameters, buffers, architecture) atomically to `path`.
+void SavePolicy(PolicyNet& net, const std::string& path);
+/// Loads a policy file; throws io::ConfigError if missing, not a policy, of another encoder
+/// kind than `expected` (unless null) or built for other observation sizes.
+PolicyNet LoadPolicy(const std::string& path, const EncoderKind* expected);
+
+/// Diagonal Gaussian log-density of u under N(mean, exp(log_std)^2), summed over the 3 axes.
+torch::Tensor GaussianLogProb(const torch::Tensor& u, const torch::Tensor& mean,
+                              const torch::Tensor& log_std);
+
+}  // namespace vp::learning

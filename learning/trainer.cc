@@ -1,0 +1,456 @@
+#include "learning/trainer.h"
+
+#include "core/io/atomic_file.h"
+#include "core/metrics.h"
+#include "core/observation.h"
+#include "core/rng.h"
+#include "core/simulator.h"
+#include "learning/behaviour_cloning.h"
+#include "learning/policy_net.h"
+#include "learning/ppo.h"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <numeric>
+#include <sstream>
+
+namespace vp::learning {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+/// Agent samples of one rollout, in time order.
+struct Rollout {
+  core::Observation obs;           // one agent row per sample
+  std::vector<float> actions;      // 3 per sample: the Gaussian sample u (before projection)
+  std::vector<float> logp, value, reward;
+  std::vector<std::uint8_t> done;  // the agent's mission ended with this step
+  std::vector<int> next;           // next sample of the same agent, -1 if none
+  std::vector<float> advantage, returns;
+  std::vector<double> episode_reward;
+  std::int64_t missions = 0, successes = 0, collisions = 0;
+  std::int64_t env_steps = 0;
+  std::size_t size() const { return logp.size(); }
+};
+
+struct CurveRow {
+  std::int64_t env_steps, agent_steps;
+  double mean_episode_reward, success_rate, collision_rate, wall_time_s;
+};
+
+NetConfig MakeNetConfig(const TrainConfig& c) {
+  NetConfig n;
+  n.encoder = c.algo == "nno" ? EncoderKind::kNno : EncoderKind::kDeepSet;
+  n.pooling = c.pooling == "sum" ? Pooling::kSum : c.pooling == "max" ? Pooling::kMax : Pooling::kMean;
+  n.nno_k = c.nno_k;
+  n.sensing_range = c.sensing_range;
+  n.hidden1 = c.hidden1;
+  n.hidden2 = c.hidden2;
+  n.embedding = c.embedding;
+  n.init_log_std = c.init_log_std;
+  return n;
+}
+
+void Project(float* a, double a_max) {
+  const double n = std::sqrt(double(a[0]) * a[0] + double(a[1]) * a[1] + double(a[2]) * a[2]);
+  if (n > a_max) {
+    const float s = static_cast<float>(a_max / n);
+    a[0] *= s, a[1] *= s, a[2] *= s;
+  }
+}
+
+// Plays episodes [first, first + count) of `seed` to completion with the stochastic policy.
+void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed,
+                    std::int64_t first, int count, core::Rng* rng, Rollout* out) {
+  torch::NoGradGuard no_grad;
+  const int num_uavs = model.config().num_uavs;
+  core::ObservationOptions obs_options;
+  obs_options.sensing_range = net->config().sensing_range;
+  std::vector<core::EpisodeState> envs(count);
+  std::vector<core::StepResult> results(count);
+  std::vector<std::vector<core::Vec3>> actions(count, std::vector<core::Vec3>(num_uavs));
+  for (int e = 0; e < count; ++e) core::ResetEpisode(model, seed, first + e, &envs[e]);
+  std::vector<int> last(count * num_uavs, -1);  // latest sample of each (env, uav)
+  std::vector<int> step_agent;  // env * num_uavs + uav of this step's samples
+  if (out->obs.entity_offset.empty()) out->obs.Clear();
+
+  bool any_active = true;
+  while (any_active) {
+    // Observe every active agent straight into the rollout; the batch reads those rows back.
+    const std::size_t base = out->size();
+    step_agent.clear();
+    for (int e = 0; e < count; ++e) {
+      if (envs[e].done) continue;
+      for (int i = 0; i < num_uavs; ++i) {
+        if (!envs[e].uavs[i].active()) continue;
+        core::AppendAgentObservation(model, envs[e], i, &out->obs, obs_options);
+        step_agent.push_back(e * num_uavs + i);
+      }
+    }
+    std::vector<int> rows(step_agent.size());
+    std::iota(rows.begin(), rows.end(), static_cast<int>(base));
+    auto [mean, value] = net->Forward(MakeBatch(out->obs, rows));
+    mean = mean.contiguous();
+    const torch::Tensor std = torch::exp(net->log_std).contiguous();
+    const float* m = mean.data_ptr<float>();
+    const torch::Tensor values = value.contiguous();
+    const float* v = values.data_ptr<float>();
+    const float* s = std.data_ptr<float>();
+    std::vector<float> u(3 * step_agent.size());
+    for (std::size_t r = 0; r < step_agent.size(); ++r) {
+      for (int d = 0; d < 3; ++d) u[3 * r + d] = m[3 * r + d] + s[d] * static_cast<float>(rng->Normal());
+    }
+    const torch::Tensor ut = torch::from_blob(u.data(), {static_cast<std::int64_t>(step_agent.size()), 3});
+    const torch::Tensor logp = GaussianLogProb(ut, mean, net->log_std).contiguous();
+    const float* lp = logp.data_ptr<float>();
+
+    for (std::size_t r = 0; r < step_agent.size(); ++r) {
+      const int key = step_agent[r];
+      const int e = key / num_uavs, i = key % num_uavs;
+      out->actions.insert(out->actions.end(), &u[3 * r], &u[3 * r] + 3);
+      out->logp.push_back(lp[r]);
+      out->value.push_back(v[r]);
+      out->reward.push_back(0.0f);
+      out->done.push_back(0);
+      out->next.push_back(-1);
+      if (last[key] >= 0) out->next[last[key]] = static_cast<int>(base + r);
+      last[key] = static_cast<int>(base + r);
+      float a[3] = {u[3 * r], u[3 * r + 1], u[3 * r + 2]};
+      Project(a, model.config().a_max);
+      actions[e][i] = core::Vec3(a[0], a[1], a[2]);
+    }
+    any_active = false;
+    for (int e = 0; e < count; ++e) {
+      if (envs[e].done) continue;
+      core::Step(model, actions[e], &envs[e], &results[e]);
+      ++out->env_steps;
+      any_active |= !envs[e].done;
+    }
+    for (std::size_t r = 0; r < step_agent.size(); ++r) {
+      const int key = step_agent[r];
+      const int e = key / num_uavs, i = key % num_uavs;
+      out->reward[base + r] = static_cast<float>(results[e].rewards[i]);
+      out->done[base + r] = !envs[e].uavs[i].active();
+    }
+  }
+  for (const core::EpisodeState& s : envs) {
+    double total = 0.0;
+    for (const core::UavState& u : s.uavs) {
+      total += u.episode_reward;
+      ++out->missions;
+      out->successes += u.status == core::UavStatus::kSuccess;
+      out->collisions += u.status == core::UavStatus::kCollided;
+    }
+    out->episode_reward.push_back(total);
+  }
+}
+
+// Old log-probabilities and values under the current (just updated) normaliser.
+void Reevaluate(PolicyNet& net, Rollout* r) {
+  torch::NoGradGuard no_grad;
+  const std::int64_t n = static_cast<std::int64_t>(r->size());
+  const std::int64_t chunk = 4096;
+  for (std::int64_t lo = 0; lo < n; lo += chunk) {
+    const std::int64_t hi = std::min(n, lo + chunk);
+    std::vector<int> rows(hi - lo);
+    std::iota(rows.begin(), rows.end(), static_cast<int>(lo));
+    auto [mean, value] = net->Forward(MakeBatch(r->obs, rows));
+    const torch::Tensor u = torch::from_blob(r->actions.data() + 3 * lo, {hi - lo, 3});
+    const torch::Tensor logp = GaussianLogProb(u, mean, net->log_std).contiguous();
+    std::copy(logp.data_ptr<float>(), logp.data_ptr<float>() + (hi - lo), r->logp.begin() + lo);
+    const torch::Tensor v = value.contiguous();
+    std::copy(v.data_ptr<float>(), v.data_ptr<float>() + (hi - lo), r->value.begin() + lo);
+  }
+}
+
+}  // namespace
+
+void ComputeGae(const std::vector<float>& reward, const std::vector<float>& value,
+                const std::vector<std::uint8_t>& done, const std::vector<int>& next, double gamma,
+                double lambda, std::vector<float>* advantage, std::vector<float>* returns) {
+  const std::size_t n = reward.size();
+  advantage->assign(n, 0.0f);
+  returns->assign(n, 0.0f);
+  // Samples are in time order, so a sample's successor always has a larger index.
+  for (std::size_t j = n; j-- > 0;) {
+    const bool terminal = done[j] || next[j] < 0;
+    const double next_value = terminal ? 0.0 : value[next[j]];
+    const double next_adv = terminal ? 0.0 : (*advantage)[next[j]];
+    const double delta = reward[j] + gamma * next_value - value[j];
+    (*advantage)[j] = static_cast<float>(delta + gamma * lambda * next_adv);
+    (*returns)[j] = (*advantage)[j] + value[j];
+  }
+}
+
+PpoLoss ComputePpoLoss(const torch::Tensor& logp, const torch::Tensor& logp_old,
+                       const torch::Tensor& advantage, const torch::Tensor& value,
+                       const torch::Tensor& returns, const torch::Tensor& log_std, double clip,
+                       double value_coef, double entropy_coef) {
+  PpoLoss out;
+  const torch::Tensor ratio = torch::exp(logp - logp_old);
+  const torch::Tensor surr1 = ratio * advantage;
+  const torch::Tensor surr2 = torch::clamp(ratio, 1.0 - clip, 1.0 + clip) * advantage;
+  out.policy = -torch::min(surr1, surr2).mean();
+  out.value = (value - returns).pow(2).mean();
+  out.entropy = (log_std + 0.5 * std::log(2.0 * M_PI * M_E)).sum();
+  out.total = out.policy + value_coef * out.value - entropy_coef * out.entropy;
+  out.approx_kl = (logp_old - logp).mean();
+  out.clip_fraction = ((ratio - 1.0).abs() > clip).to(torch::kFloat32).mean();
+  return out;
+}
+
+namespace {
+
+bool AllFinite(PolicyNet& net) {
+  for (const auto& p : net->parameters()) {
+    if (!torch::isfinite(p).all().item<bool>()) return false;
+  }
+  return true;
+}
+
+struct TrainerState {
+  int iteration = 0;
+  std::int64_t env_steps = 0, agent_steps = 0;
+  double wall_time_s = 0.0;
+  std::vector<CurveRow> curve;
+};
+
+void WriteCurve(const std::string& path, const std::vector<CurveRow>& curve) {
+  std::ostringstream out;
+  out << "env_steps,agent_steps,mean_episode_reward,success_rate,collision_rate,wall_time_s\n";
+  char buf[256];
+  for (const CurveRow& r : curve) {
+    std::snprintf(buf, sizeof(buf), "%lld,%lld,%.3f,%.5f,%.5f,%.2f\n", (long long)r.env_steps,
+                  (long long)r.agent_steps, r.mean_episode_reward, r.success_rate, r.collision_rate,
+                  r.wall_time_s);
+    out << buf;
+  }
+  io::WriteFileAtomically(path, out.str());
+}
+
+// checkpoint/ = model.pt + optimizer.pt + state.json, replaced as a whole directory.
+void SaveCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& opt,
+                    const core::Rng& rng, const TrainerState& st) {
+  const fs::path final_dir = fs::path(dir) / "checkpoint";
+  const fs::path tmp = fs::path(dir) / "checkpoint.tmp";
+  const fs::path old = fs::path(dir) / "checkpoint.old";
+  fs::remove_all(tmp);
+  fs::create_directories(tmp);
+  torch::save(net, (tmp / "model.pt").string());
+  torch::save(opt, (tmp / "optimizer.pt").string());
+  nlohmann::json j;
+  j["iteration"] = st.iteration;
+  j["env_steps"] = st.env_steps;
+  j["agent_steps"] = st.agent_steps;
+  j["wall_time_s"] = st.wall_time_s;
+  nlohmann::json rs = nlohmann::json::array();
+  for (int i = 0; i < 4; ++i) rs.push_back(std::to_string(rng.state()[i]));
+  j["rng"] = rs;
+  nlohmann::json curve = nlohmann::json::array();
+  for (const CurveRow& r : st.curve) {
+    curve.push_back({r.env_steps, r.agent_steps, r.mean_episode_reward, r.success_rate,
+                     r.collision_rate, r.wall_time_s});
+  }
+  j["curve"] = curve;
+  std::ofstream(tmp / "state.json") << j.dump() << "\n";
+  fs::remove_all(old);
+  if (fs::exists(final_dir)) fs::rename(final_dir, old);
+  fs::rename(tmp, final_dir);
+  fs::remove_all(old);
+}
+
+bool LoadCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& opt,
+                    core::Rng* rng, TrainerState* st) {
+  const fs::path cdir = fs::path(dir) / "checkpoint";
+  if (!fs::exists(cdir / "state.json")) return false;
+  torch::load(net, (cdir / "model.pt").string());
+  torch::load(opt, (cdir / "optimizer.pt").string());
+  std::ifstream in(cdir / "state.json");
+  nlohmann::json j;
+  in >> j;
+  st->iteration = j["iteration"];
+  st->env_steps = j["env_steps"];
+  st->agent_steps = j["agent_steps"];
+  st->wall_time_s = j["wall_time_s"];
+  std::uint64_t s[4];
+  for (int i = 0; i < 4; ++i) s[i] = std::stoull(j["rng"][i].get<std::string>());
+  rng->set_state(s);
+  st->curve.clear();
+  for (const auto& r : j["curve"]) {
+    st->curve.push_back({r[0].get<std::int64_t>(), r[1].get<std::int64_t>(), r[2].get<double>(),
+                         r[3].get<double>(), r[4].get<double>(), r[5].get<double>()});
+  }
+  return true;
+}
+
+}  // namespace
+
+TrainConfig LoadTrainConfig(const std::string& path) {
+  using io::Bound;
+  io::MapReader r(io::LoadYamlFile(path), path);
+  TrainConfig c;
+  r.Read("algo", &c.algo);
+  if (c.algo != "dream" && c.algo != "nno") r.Fail("algo", "value '" + c.algo + "' must be dream or nno");
+  r.Read("pooling", &c.pooling);
+  if (c.pooling != "mean" && c.pooling != "sum" && c.pooling != "max") {
+    r.Fail("pooling", "value '" + c.pooling + "' must be mean, sum or max");
+  }
+  r.Read("nno_k", &c.nno_k, 1, 64);
+  r.Read("sensing_range", &c.sensing_range, Bound::kPositive);
+  r.Read("hidden1", &c.hidden1, 1, 4096);
+  r.Read("hidden2", &c.hidden2, 1, 4096);
+  r.Read("embedding", &c.embedding, 1, 1024);
+  r.Read("init_log_std", &c.init_log_std);
+  r.Read("episodes_per_iteration", &c.episodes_per_iteration, 1, 100000);
+  r.Read("epochs", &c.epochs, 1, 1000);
+  r.Read("minibatch", &c.minibatch, 1, 1 << 20);
+  r.Read("learning_rate", &c.learning_rate, Bound::kPositive);
+  r.Read("adam_beta1", &c.adam_beta1, Bound::kNonNegative);
+  r.Read("adam_beta2", &c.adam_beta2, Bound::kNonNegative);
+  r.Read("gamma", &c.gamma, Bound::kNonNegative);
+  r.Read("gae_lambda", &c.gae_lambda, Bound::kNonNegative);
+  r.Read("clip", &c.clip, Bound::kPositive);
+  r.Read("entropy_coef", &c.entropy_coef, Bound::kNonNegative);
+  r.Read("value_coef", &c.value_coef, Bound::kNonNegative);
+  r.Read("max_grad_norm", &c.max_grad_norm, Bound::kPositive);
+  r.Read("reward_scale", &c.reward_scale, Bound::kPositive);
+  r.Read("threads", &c.threads, 1, 256);
+  r.Read("checkpoint_every", &c.checkpoint_every, 1, 1000000);
+  r.Read("bc_epochs", &c.bc_epochs, 0, 100000);
+  r.Read("bc_minibatch", &c.bc_minibatch, 1, 1 << 20);
+  r.Read("bc_learning_rate", &c.bc_learning_rate, Bound::kPositive);
+  r.Finish();
+  if (c.gamma > 1.0) r.Fail("gamma", "must be <= 1");
+  if (c.gae_lambda > 1.0) r.Fail("gae_lambda", "must be <= 1");
+  return c;
+}
+
+TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
+  if (request.env_steps <= 0) {
+    throw io::ConfigError("--steps: value " + std::to_string(request.env_steps) + " must be > 0");
+  }
+  torch::set_num_threads(config.threads);
+  const core::Model model = core::Model::Load(request.scenario);
+  io::EnsureWritableDirectory(request.out_dir);
+  torch::manual_seed(request.seed);
+  PolicyNet net(MakeNetConfig(config));
+  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(config.learning_rate)
+                                                .betas({config.adam_beta1, config.adam_beta2}));
+  core::Rng rng(core::DeriveSeed(request.seed, 0x7121A1));
+  TrainerState st;
+  const bool resumed = request.resume && LoadCheckpoint(request.out_dir, net, opt, &rng, &st);
+  if (request.resume && !resumed) {
+    std::cerr << "no checkpoint in " << request.out_dir << "/checkpoint: starting fresh\n";
+  }
+  if (!resumed && !request.bc_demos.empty()) {
+    const BcReport bc = BehaviourClone(net, request.bc_demos, config, &rng);
+    std::cerr << "behaviour cloning: " << bc.samples << " samples, " << config.bc_epochs
+              << " epochs, action MSE " << bc.first_loss << " -> " << bc.last_loss << " in "
+              << bc.wall_time_s << " s\n";
+    // The value head learns from scratch in PPO; the actor starts from the expert.
+  }
+
+  const std::string policy_path = request.out_dir + "/policy.pt";
+  const auto t0 = Clock::now();
+  const double wall_before = st.wall_time_s;
+  TrainOutcome outcome;
+  while (st.env_steps < request.env_steps) {
+    Rollout r;
+    CollectRollout(model, net, request.seed,
+                   static_cast<std::int64_t>(st.iteration) * config.episodes_per_iteration,
+                   config.episodes_per_iteration, &rng, &r);
+    net->UpdateNormalizer(MakeBatch(r.obs));
+    Reevaluate(net, &r);
+    for (float& x : r.reward) x *= static_cast<float>(config.reward_scale);
+    ComputeGae(r.reward, r.value, r.done, r.next, config.gamma, config.gae_lambda, &r.advantage,
+               &r.returns);
+
+    // PPO epochs over shuffled minibatches.
+    const int n = static_cast<int>(r.size());
+    std::vector<int> order(n);
+    std::iota(order.begin(), order.end(), 0);
+    bool diverged = false;
+    double last_kl = 0.0, last_clip = 0.0, last_vloss = 0.0;
+    for (int epoch = 0; epoch < config.epochs && !diverged; ++epoch) {
+      rng.Shuffle(order.begin(), order.end());
+      for (int lo = 0; lo < n && !diverged; lo += config.minibatch) {
+        const int hi = std::min(n, lo + config.minibatch);
+        std::vector<int> rows(order.begin() + lo, order.begin() + hi);
+        const ObsBatch batch = MakeBatch(r.obs, rows);
+        std::vector<float> u(3 * rows.size()), lp(rows.size()), adv(rows.size()), ret(rows.size());
+        for (std::size_t k = 0; k < rows.size(); ++k) {
+          std::copy(&r.actions[3 * rows[k]], &r.actions[3 * rows[k]] + 3, &u[3 * k]);
+          lp[k] = r.logp[rows[k]];
+          adv[k] = r.advantage[rows[k]];
+          ret[k] = r.returns[rows[k]];
+        }
+        const auto m = static_cast<std::int64_t>(rows.size());
+        torch::Tensor adv_t = torch::from_blob(adv.data(), {m});
+        if (m > 1) adv_t = (adv_t - adv_t.mean()) / (adv_t.std() + 1e-8);
+        auto [mean, value] = net->Forward(batch);
+        const torch::Tensor logp = GaussianLogProb(torch::from_blob(u.data(), {m, 3}), mean, net->log_std);
+        const PpoLoss loss = ComputePpoLoss(logp, torch::from_blob(lp.data(), {m}), adv_t, value,
+                                            torch::from_blob(ret.data(), {m}), net->log_std,
+                                            config.clip, config.value_coef, config.entropy_coef);
+        if (!torch::isfinite(loss.total).item<bool>()) {
+          diverged = true;
+          break;
+        }
+        opt.zero_grad();
+        loss.total.backward();
+        torch::nn::utils::clip_grad_norm_(net->parameters(), config.max_grad_norm);
+        opt.step();
+        last_kl = loss.approx_kl.item<double>();
+        last_clip = loss.clip_fraction.item<double>();
+        last_vloss = loss.value.item<double>();
+      }
+    }
+    if (diverged || !AllFinite(net)) {
+      std::cerr << "error: training diverged at iteration " << st.iteration
+                << " (non-finite loss or parameters); the last good checkpoint in "
+                << request.out_dir << "/checkpoint is kept\n";
+      outcome.diverged = true;
+      break;
+    }
+
+    ++st.iteration;
+    st.env_steps += r.env_steps;
+    st.agent_steps += static_cast<std::int64_t>(r.size());
+    st.wall_time_s = wall_before + std::chrono::duration<double>(Clock::now() - t0).count();
+    const double mean_reward =
+        std::accumulate(r.episode_reward.begin(), r.episode_reward.end(), 0.0) / r.episode_reward.size();
+    const CurveRow row{st.env_steps, st.agent_steps, mean_reward,
+                       double(r.successes) / r.missions, double(r.collisions) / r.missions,
+                       st.wall_time_s};
+    st.curve.push_back(row);
+    if (request.progress) {
+      std::fprintf(stderr,
+                   "iter %4d  env steps %9lld  agent steps/s %6.0f  episode reward %8.1f  "
+                   "success %5.1f %%  collision %5.1f %%  kl %.4f clip %.2f vloss %.3f std %.3f\n",
+                   st.iteration, (long long)st.env_steps, st.agent_steps / std::max(1e-9, st.wall_time_s),
+                   mean_reward, 100.0 * row.success_rate, 100.0 * row.collision_rate, last_kl,
+                   last_clip, last_vloss, torch::exp(net->log_std).mean().item<double>());
+    }
+    const bool last = st.env_steps >= request.env_steps;
+    if (last || st.iteration % config.checkpoint_every == 0) {
+      SaveCheckpoint(request.out_dir, net, opt, rng, st);
+      SavePolicy(net, policy_path);
+      WriteCurve(request.out_dir + "/learning_curve.csv", st.curve);
+    }
+  }
+  outcome.env_steps = st.env_steps;
+  outcome.agent_steps = st.agent_steps;
+  outcome.iterations = st.iteration;
+  outcome.wall_time_s = st.wall_time_s;
+  outcome.policy_path = policy_path;
+  return outcome;
+}
+
+}  // namespace vp::learning

@@ -1,0 +1,68 @@
+#pragma once
+/// PPO-GAE training of the DREAM (DeepSet) and NNO policies, with an optional behaviour-cloning
+/// warm start from demonstrations. No torch in this header.
+
+#include "core/io/config_reader.h"
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+namespace vp::learning {
+
+/// Table I hyperparameters as defaults; every field can be set in a YAML file (`--config`).
+struct TrainConfig {
+  std::string algo = "dream";        ///< dream | nno
+  std::string pooling = "mean";      ///< DeepSet pooling: mean | sum | max
+  int nno_k = 5;                     ///< NNO: nearest entities kept
+  double sensing_range = 3.0;        ///< m, observation range used in training and stored
+  int hidden1 = 128, hidden2 = 256, embedding = 10;
+  double init_log_std = -0.5;
+
+  int episodes_per_iteration = 8;    ///< rollout = this many complete episodes
+  int epochs = 4;                    ///< PPO epochs per rollout
+  int minibatch = 64;                ///< agent samples per gradient step (Table I)
+  double learning_rate = 3e-4;
+  double adam_beta1 = 0.9, adam_beta2 = 0.999;  ///< Table I
+  double gamma = 0.99;               ///< Table I
+  double gae_lambda = 0.95;          ///< [choice]
+  double clip = 0.2;                 ///< Table I
+  double entropy_coef = 0.01;        ///< Table I
+  double value_coef = 0.5;
+  double max_grad_norm = 0.5;
+  double reward_scale = 0.01;        ///< rewards are multiplied by this for learning only
+  int threads = 2;                   ///< LibTorch intra-op threads (set explicitly)
+
+  int checkpoint_every = 1;          ///< iterations between checkpoints
+
+  int bc_epochs = 10;                ///< behaviour cloning passes over the demonstrations
+  int bc_minibatch = 256;
+  double bc_learning_rate = 1e-3;
+};
+
+/// Reads a training config file; unknown keys and bad values throw io::ConfigError.
+TrainConfig LoadTrainConfig(const std::string& path);
+
+struct TrainRequest {
+  std::string scenario;
+  std::int64_t env_steps = 1000000;  ///< stop after this many environment steps
+  std::uint64_t seed = 1;
+  std::string out_dir;
+  bool resume = false;
+  std::string bc_demos;              ///< demonstrations file for a warm start ("" = none)
+  bool progress = true;              ///< one progress line per iteration on stderr
+};
+
+struct TrainOutcome {
+  std::int64_t env_steps = 0;
+  std::int64_t agent_steps = 0;
+  int iterations = 0;
+  double wall_time_s = 0.0;
+  bool diverged = false;
+  std::string policy_path;
+};
+
+/// Trains (or resumes) into out_dir: checkpoint/, learning_curve.csv, policy.pt.
+TrainOutcome Train(const TrainConfig& config, const TrainRequest& request);
+
+}  // namespace vp::learning

@@ -1,0 +1,341 @@
+// Networks, PPO pieces, policy files and training of learning/ (one TU: torch is slow to compile).
+
+#include "core/demonstrations.h"
+#include "core/io/config_reader.h"
+#include "learning/behaviour_cloning.h"
+#include "learning/learned_controller.h"
+#include "learning/policy_net.h"
+#include "learning/ppo.h"
+#include "learning/trainer.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+
+namespace vp::learning {
+namespace {
+
+namespace fs = std::filesystem;
+
+// An observation of `n` agents with random features and the given entity counts.
+core::Observation RandomObservation(const std::vector<int>& counts, std::uint64_t seed) {
+  core::Rng rng(seed);
+  core::Observation obs;
+  obs.Clear();
+  for (std::size_t a = 0; a < counts.size(); ++a) {
+    obs.agent_uav.push_back(static_cast<int>(a));
+    for (int f = 0; f < core::kEgoFeatures; ++f) obs.ego.push_back(static_cast<float>(rng.Uniform(-2, 2)));
+    for (int k = 0; k < counts[a] * core::kEntityFeatures; ++k) {
+      obs.entities.push_back(static_cast<float>(rng.Uniform(-2, 2)));
+    }
+    obs.entity_offset.push_back(obs.entity_offset.back() + counts[a]);
+    ++obs.num_agents;
+  }
+  return obs;
+}
+
+// The same observation with agent `a`'s entities reversed and rotated.
+core::Observation Permuted(const core::Observation& in, int a) {
+  core::Observation out = in;
+  const int n = in.num_entities(a);
+  for (int k = 0; k < n; ++k) {
+    const int src = (n - 1 - k + 2) % n;
+    std::copy(in.entity(a, src), in.entity(a, src) + core::kEntityFeatures,
+              out.entities.begin() + (out.entity_offset[a] + k) * core::kEntityFeatures);
+  }
+  return out;
+}
+
+PolicyNet DeepSetNet(Pooling pooling) {
+  torch::manual_seed(3);
+  NetConfig c;
+  c.pooling = pooling;
+  return PolicyNet(c);
+}
+
+class DeepSetPoolingTest : public ::testing::TestWithParam<Pooling> {};
+
+TEST_P(DeepSetPoolingTest, EmbeddingIsPermutationInvariant) {
+  PolicyNet net = DeepSetNet(GetParam());
+  torch::NoGradGuard no_grad;
+  const core::Observation obs = RandomObservation({7, 3, 12}, 1);
+  const torch::Tensor a = net->Embed(MakeBatch(obs));
+  const torch::Tensor b = net->Embed(MakeBatch(Permuted(Permuted(obs, 0), 2)));
+  EXPECT_LT((a - b).abs().max().item<double>(), 1e-6);
+  EXPECT_GT(a.abs().max().item<double>(), 1e-3);  // not trivially zero
+}
+
+TEST_P(DeepSetPoolingTest, OtherAgentsInTheBatchNeverChangeAnEmbedding) {
+  // Batching agents with other set sizes is DeepSet's form of padding: it must not matter.
+  PolicyNet net = DeepSetNet(GetParam());
+  torch::NoGradGuard no_grad;
+  const core::Observation obs = RandomObservation({5, 0, 19, 1}, 2);
+  const torch::Tensor together = net->Embed(MakeBatch(obs));
+  for (int a = 0; a < obs.num_agents; ++a) {
+    const torch::Tensor alone = net->Embed(MakeBatch(obs, {a}));
+    EXPECT_LT((together[a] - alone[0]).abs().max().item<double>(), 1e-6) << "agent " << a;
+  }
+}
+
+TEST_P(DeepSetPoolingTest, EmptySetHasADefinedEmbedding) {
+  PolicyNet net = DeepSetNet(GetParam());
+  torch::NoGradGuard no_grad;
+  const core::Observation obs = RandomObservation({0, 0}, 3);
+  const torch::Tensor e = net->Embed(MakeBatch(obs));
+  EXPECT_TRUE(torch::isfinite(e).all().item<bool>());
+  EXPECT_EQ(e.abs().max().item<double>(), 0.0);
+  auto [mean, value] = net->Forward(MakeBatch(obs));
+  EXPECT_TRUE(torch::isfinite(mean).all().item<bool>());
+  EXPECT_TRUE(torch::isfinite(value).all().item<bool>());
+}
+
+INSTANTIATE_TEST_SUITE_P(Poolings, DeepSetPoolingTest,
+                         ::testing::Values(Pooling::kMean, Pooling::kSum, Pooling::kMax));
+
+TEST(NnoTest, KeepsTheKNearestInOrderAndZeroPads) {
+  torch::manual_seed(4);
+  NetConfig c;
+  c.encoder = EncoderKind::kNno;
+  c.nno_k = 5;
+  PolicyNet net(c);
+  torch::NoGradGuard no_grad;
+  // Agent 0 sees 8 entities, agent 1 sees 2.
+  const core::Observation obs = RandomObservation({8, 2}, 5);
+  const auto [mean_all, v_all] = net->Forward(MakeBatch(obs));
+  // Entities beyond the 5th do not matter...
+  core::Observation changed = obs;
+  for (int k = 5; k < 8; ++k) {
+    for (int f = 0; f < core::kEntityFeatures; ++f) {
+      changed.entities[(changed.entity_offset[0] + k) * core::kEntityFeatures + f] += 3.0f;
+    }
+  }
+  const auto [mean_changed, v_changed] = net->Forward(MakeBatch(changed));
+  EXPECT_LT((mean_all - mean_changed).abs().max().item<double>(), 1e-7);
+  // ...but their order within the first five does (NNO is not permutation invariant).
+  const auto [mean_perm, v_perm] = net->Forward(MakeBatch(Permuted(obs, 1)));
+  EXPECT_GT((mean_all[1] - mean_perm[1]).abs().max().item<double>(), 1e-6);
+  // Agent 1's three empty slots are zeros whatever else is in the batch.
+  const auto [mean_alone, v_alone] = net->Forward(MakeBatch(obs, {1}));
+  EXPECT_LT((mean_all[1] - mean_alone[0]).abs().max().item<double>(), 1e-6);
+}
+
+TEST(GaeTest, MatchesAHandComputedExample) {
+  // One agent, three steps, terminal at the last; gamma 0.9, lambda 0.5.
+  const std::vector<float> r = {1.0f, 0.0f, 2.0f}, v = {0.5f, 1.0f, 1.5f};
+  const std::vector<std::uint8_t> done = {0, 0, 1};
+  const std::vector<int> next = {1, 2, -1};
+  std::vector<float> adv, ret;
+  ComputeGae(r, v, done, next, 0.9, 0.5, &adv, &ret);
+  // delta2 = 2 - 1.5 = 0.5; delta1 = 0 + 0.9*1.5 - 1 = 0.35; delta0 = 1 + 0.9*1 - 0.5 = 1.4
+  // A2 = 0.5; A1 = 0.35 + 0.45*0.5 = 0.575; A0 = 1.4 + 0.45*0.575 = 1.65875
+  EXPECT_NEAR(adv[2], 0.5, 1e-6);
+  EXPECT_NEAR(adv[1], 0.575, 1e-6);
+  EXPECT_NEAR(adv[0], 1.65875, 1e-6);
+  EXPECT_NEAR(ret[0], 1.65875 + 0.5, 1e-6);
+}
+
+TEST(GaeTest, InterleavedAgentsStaySeparate) {
+  // Samples of agents A (0, 2) and B (1, 3) interleaved in time order.
+  const std::vector<float> r = {1, 10, 1, 10}, v = {0, 0, 0, 0};
+  const std::vector<std::uint8_t> done = {0, 0, 1, 1};
+  const std::vector<int> next = {2, 3, -1, -1};
+  std::vector<float> adv, ret;
+  ComputeGae(r, v, done, next, 1.0, 1.0, &adv, &ret);
+  EXPECT_NEAR(adv[0], 2.0, 1e-6);
+  EXPECT_NEAR(adv[1], 20.0, 1e-6);
+}
+
+TEST(PpoLossTest, ClippedObjectiveOnATinyBatch) {
+  const torch::Tensor log_std = torch::zeros({3});
+  const torch::Tensor logp_old = torch::zeros({2});
+  // Ratios e^0.5 = 1.65 (clipped to 1.2 for positive advantage) and e^-0.5 = 0.61 (clipped to
+  // 0.8 for negative advantage: min picks the unclipped, more pessimistic 0.61 * -1).
+  const torch::Tensor logp = torch::tensor({0.5f, -0.5f});
+  const torch::Tensor adv = torch::tensor({1.0f, -1.0f});
+  const torch::Tensor value = torch::tensor({1.0f, 2.0f});
+  const torch::Tensor ret = torch::tensor({0.0f, 2.0f});
+  const PpoLoss l = ComputePpoLoss(logp, logp_old, adv, value, ret, log_std, 0.2, 0.5, 0.01);
+  const double expected_policy = -(1.2 * 1.0 + std::exp(-0.5) * -1.0) / 2.0;
+  EXPECT_NEAR(l.policy.item<double>(), expected_policy, 1e-6);
+  EXPECT_NEAR(l.value.item<double>(), 0.5, 1e-6);
+  const double entropy = 3 * 0.5 * std::log(2 * M_PI * M_E);
+  EXPECT_NEAR(l.entropy.item<double>(), entropy, 1e-5);
+  EXPECT_NEAR(l.total.item<double>(), expected_policy + 0.25 - 0.01 * entropy, 1e-5);
+  EXPECT_NEAR(l.clip_fraction.item<double>(), 1.0, 1e-6);
+}
+
+class TempDir : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("vp_learning_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  fs::path dir_;
+};
+
+using PolicyFileTest = TempDir;
+
+TEST_F(PolicyFileTest, SaveLoadRoundTripGivesIdenticalActions) {
+  torch::manual_seed(6);
+  PolicyNet net{NetConfig{}};
+  const core::Observation obs = RandomObservation({4, 9, 0}, 7);
+  net->UpdateNormalizer(MakeBatch(obs));
+  SavePolicy(net, Path("p.pt"));
+  const EncoderKind kind = EncoderKind::kDeepSet;
+  PolicyNet loaded = LoadPolicy(Path("p.pt"), &kind);
+  torch::NoGradGuard no_grad;
+  const auto a = net->Forward(MakeBatch(obs)).first;
+  const auto b = loaded->Forward(MakeBatch(obs)).first;
+  EXPECT_TRUE(torch::equal(a, b));
+}
+
+TEST_F(PolicyFileTest, WrongKindMissingAndGarbageFilesAreRefused) {
+  torch::manual_seed(6);
+  NetConfig c;
+  c.encoder = EncoderKind::kNno;
+  PolicyNet nno(c);
+  SavePolicy(nno, Path("nno.pt"));
+  try {
+    MakeLearnedController("dream:" + Path("nno.pt"));
+    FAIL();
+  } catch (const io::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("is a nno policy, not a dream policy"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(MakeLearnedController("dream:" + Path("missing.pt")), io::ConfigError);
+  std::ofstream(Path("garbage.pt")) << "not a policy";
+  EXPECT_THROW(MakeLearnedController("nno:" + Path("garbage.pt")), io::ConfigError);
+  EXPECT_EQ(MakeLearnedController("potential"), nullptr);
+}
+
+// A trivial scenario: one UAV, no NCEs, 12 s horizon.
+std::string TrivialScenario(const fs::path& dir) {
+  const auto path = dir / "trivial.yaml";
+  std::ofstream(path) << "name: trivial\nvertiport: " << fs::absolute("data/vertiport.yaml").string()
+                      << "\nhorizon_steps: 120\nuav: {count: 1}\nnce: {count: 0}\n";
+  return path.string();
+}
+
+TrainConfig SmallConfig() {
+  TrainConfig c;
+  c.episodes_per_iteration = 4;
+  c.epochs = 2;
+  c.minibatch = 128;
+  c.hidden1 = 32;
+  c.hidden2 = 32;
+  c.threads = 1;
+  c.learning_rate = 1e-3;
+  return c;
+}
+
+using TrainingTest = TempDir;
+
+TEST_F(TrainingTest, ResumeGivesTheSameResultAsAnUninterruptedRun) {
+  const std::string scenario = TrivialScenario(dir_);
+  TrainRequest first;
+  first.scenario = scenario;
+  first.env_steps = 1;  // exactly one iteration
+  first.seed = 5;
+  first.out_dir = Path("interrupted");
+  first.progress = false;
+  const TrainOutcome one = Train(SmallConfig(), first);
+  ASSERT_EQ(one.iterations, 1);
+  TrainRequest second = first;
+  second.env_steps = one.env_steps + 1;  // one more iteration
+  second.resume = true;
+  const TrainOutcome resumed = Train(SmallConfig(), second);
+  EXPECT_EQ(resumed.iterations, 2);
+
+  TrainRequest straight = first;
+  straight.env_steps = one.env_steps + 1;
+  straight.out_dir = Path("straight");
+  const TrainOutcome uninterrupted = Train(SmallConfig(), straight);
+  ASSERT_EQ(uninterrupted.iterations, 2);
+  EXPECT_EQ(uninterrupted.env_steps, resumed.env_steps);
+  PolicyNet a = LoadPolicy(resumed.policy_path, nullptr);
+  PolicyNet b = LoadPolicy(uninterrupted.policy_path, nullptr);
+  auto pa = a->parameters(), pb = b->parameters();
+  ASSERT_EQ(pa.size(), pb.size());
+  for (std::size_t i = 0; i < pa.size(); ++i) EXPECT_TRUE(torch::equal(pa[i], pb[i])) << "parameter " << i;
+  // The learning curve of the resumed run holds both iterations.
+  std::ifstream curve(Path("interrupted") + "/learning_curve.csv");
+  int lines = 0;
+  for (std::string line; std::getline(curve, line);) ++lines;
+  EXPECT_EQ(lines, 3);
+}
+
+TEST_F(TrainingTest, ShortTrainingOnATrivialScenarioImprovesReward) {
+  // Statistical: over three seeds, the mean episode reward of the last three iterations beats
+  // the first three in at least two (a random policy drifts out of the airspace and pays -100
+  // per step outside; PPO learns to stay in and approach).
+  const std::string scenario = TrivialScenario(dir_);
+  int improved = 0;
+  for (std::uint64_t seed : {1, 2, 3}) {
+    TrainRequest r;
+    r.scenario = scenario;
+    r.env_steps = 25 * 4 * 120;
+    r.seed = seed;
+    r.out_dir = Path("seed" + std::to_string(seed));
+    r.progress = false;
+    Train(SmallConfig(), r);
+    std::ifstream in(r.out_dir + "/learning_curve.csv");
+    std::string line;
+    std::getline(in, line);
+    std::vector<double> rewards;
+    while (std::getline(in, line)) {
+      std::stringstream ss(line);
+      std::string cell;
+      for (int k = 0; k < 3; ++k) std::getline(ss, cell, ',');
+      rewards.push_back(std::stod(cell));
+    }
+    ASSERT_GE(rewards.size(), 10u);
+    const double first = (rewards[0] + rewards[1] + rewards[2]) / 3.0;
+    const std::size_t n = rewards.size();
+    const double last = (rewards[n - 1] + rewards[n - 2] + rewards[n - 3]) / 3.0;
+    improved += last > first;
+  }
+  EXPECT_GE(improved, 2);
+}
+
+TEST_F(TrainingTest, BehaviourCloningFitsTheDemonstrations) {
+  // Demonstrations of a known linear rule a = -0.5 * (ego[0..2]) clipped; BC must fit it.
+  core::Demonstrations d;
+  d.obs = RandomObservation(std::vector<int>(600, 3), 11);
+  for (int a = 0; a < d.obs.num_agents; ++a) {
+    d.records.push_back({});
+    for (int k = 0; k < 3; ++k) d.actions.push_back(0.25f * d.obs.ego_of(a)[k]);
+  }
+  core::WriteDemonstrations(Path("demos.bin"), d);
+  const DemoSet set = LoadDemoSet(Path("demos.bin"), 1e9);
+  ASSERT_EQ(set.size(), 600u);
+  torch::manual_seed(8);
+  PolicyNet net{NetConfig{}};
+  TrainConfig c = SmallConfig();
+  c.bc_epochs = 60;
+  c.bc_minibatch = 64;
+  core::Rng rng(1);
+  const BcReport report = BehaviourClone(net, set, c, &rng);
+  EXPECT_LT(report.last_loss, 0.1 * report.first_loss);
+}
+
+TEST(TrainConfigTest, BadValuesAreRefusedWithFieldAndValue) {
+  const auto path = fs::temp_directory_path() / "vp_bad_train.yaml";
+  std::ofstream(path) << "gamma: 1.5\n";
+  EXPECT_THROW(LoadTrainConfig(path.string()), io::ConfigError);
+  std::ofstream(path) << "minibach: 64\n";
+  try {
+    LoadTrainConfig(path.string());
+    FAIL();
+  } catch (const io::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("minibach: unknown field"), std::string::npos);
+  }
+  fs::remove(path);
+}
+
+}  // namespace
+}  // namespace vp::learning
