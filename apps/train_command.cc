@@ -3,6 +3,7 @@
 #include "apps/command.h"
 
 #ifdef VP_WITH_LEARNING
+#include "apps/controller_factory.h"
 #include "core/io/config_reader.h"
 #include "learning/trainer.h"
 
@@ -17,6 +18,7 @@ void RegisterTrain(CLI::App* root, CommandList* commands) {
   struct Args {
     std::string algo = "dream";
     std::string config;
+    std::string expert;
     learning::TrainRequest request;
   };
   auto args = std::make_shared<Args>();
@@ -29,6 +31,7 @@ void RegisterTrain(CLI::App* root, CommandList* commands) {
   app->add_option("--config", args->config, "training config YAML (default: Table I values)");
   app->add_flag("--resume", args->request.resume, "continue from OUT/checkpoint");
   app->add_option("--bc", args->request.bc_demos, "demonstrations file for a behaviour-cloning warm start");
+  app->add_option("--expert", args->expert, "expert controller for DAgger rounds (config dagger_rounds)");
   commands->push_back({app, [args]() {
     learning::TrainConfig config;
     if (!args->config.empty()) config = learning::LoadTrainConfig(args->config);
@@ -38,6 +41,13 @@ void RegisterTrain(CLI::App* root, CommandList* commands) {
     }
     config.algo = args->algo;
     args->request.progress = true;
+    std::unique_ptr<core::Model> expert_model;
+    std::unique_ptr<core::Controller> expert;
+    if (!args->expert.empty()) {
+      expert_model = std::make_unique<core::Model>(core::Model::Load(args->request.scenario));
+      expert = MakeController(args->expert, *expert_model);
+      args->request.expert = expert.get();
+    }
     const learning::TrainOutcome out = learning::Train(config, args->request);
     std::cout << (out.diverged ? "stopped (diverged)" : "done") << ": " << out.iterations
               << " iterations, " << out.env_steps << " env steps, " << out.agent_steps

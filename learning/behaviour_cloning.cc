@@ -8,12 +8,12 @@
 namespace vp::learning {
 
 BcReport BehaviourClone(PolicyNet& net, const DemoSet& demos, const TrainConfig& config,
-                        core::Rng* rng) {
+                        core::Rng* rng, bool update_normalizer) {
   const auto t0 = std::chrono::steady_clock::now();
   BcReport report;
   report.samples = static_cast<std::int64_t>(demos.size());
   if (demos.size() == 0) return report;
-  net->UpdateNormalizer(MakeBatch(demos.obs));
+  if (update_normalizer) net->UpdateNormalizer(MakeBatch(demos.obs));
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(config.bc_learning_rate));
   std::vector<int> order(demos.size());
   std::iota(order.begin(), order.end(), 0);
@@ -46,9 +46,53 @@ BcReport BehaviourClone(PolicyNet& net, const DemoSet& demos, const TrainConfig&
   return report;
 }
 
-BcReport BehaviourClone(PolicyNet& net, const std::string& demos_path, const TrainConfig& config,
-                        core::Rng* rng) {
-  return BehaviourClone(net, LoadDemoSet(demos_path, net->config().sensing_range), config, rng);
+DaggerReport DaggerRound(const core::Model& model, PolicyNet& net, core::Controller* expert,
+                         std::uint64_t seed, std::int64_t first, int count, double beta,
+                         core::Rng* rng, DemoSet* data) {
+  torch::NoGradGuard no_grad;
+  DaggerReport report;
+  const int num_uavs = model.config().num_uavs;
+  const double a_max = model.config().a_max;
+  core::ObservationOptions options;
+  options.sensing_range = net->config().sensing_range;
+  std::vector<core::Vec3> labels(num_uavs), actions(num_uavs);
+  core::StepResult result;
+  std::int64_t missions = 0, successes = 0;
+  for (std::int64_t episode = first; episode < first + count; ++episode) {
+    core::EpisodeState state;
+    core::ResetEpisode(model, seed, episode, &state);
+    expert->BeginEpisode(model, state);
+    while (!state.done) {
+      for (core::Vec3& a : labels) a.setZero();
+      expert->Act(model, state, nullptr, &labels);
+      const int base = data->obs.num_agents;
+      for (int i = 0; i < num_uavs; ++i) {
+        if (state.uavs[i].active()) core::AppendAgentObservation(model, state, i, &data->obs, options);
+      }
+      std::vector<int> rows(data->obs.num_agents - base);
+      std::iota(rows.begin(), rows.end(), base);
+      const torch::Tensor mean = net->Forward(MakeBatch(data->obs, rows)).first.contiguous();
+      const float* m = mean.data_ptr<float>();
+      for (std::size_t r = 0; r < rows.size(); ++r) {
+        const int i = data->obs.agent_uav[rows[r]];
+        core::Vec3 label = labels[i];
+        if (label.norm() > a_max) label *= a_max / label.norm();
+        for (int d = 0; d < 3; ++d) data->actions.push_back(static_cast<float>(label[d]));
+        core::Vec3 own(m[3 * r], m[3 * r + 1], m[3 * r + 2]);
+        if (own.norm() > a_max) own *= a_max / own.norm();
+        actions[i] = rng->Uniform() < beta ? label : own;
+        ++report.samples;
+      }
+      core::Step(model, actions, &state, &result);
+    }
+    expert->EndEpisode(model, state);
+    for (const core::UavState& u : state.uavs) {
+      ++missions;
+      successes += u.status == core::UavStatus::kSuccess;
+    }
+  }
+  report.success_rate = missions > 0 ? double(successes) / missions : 0.0;
+  return report;
 }
 
 }  // namespace vp::learning

@@ -3,6 +3,7 @@
 /// expert applied, inside the a_max ball) from demonstrations recorded by `vertiport demos`.
 /// Internal to learning/ (includes torch).
 
+#include "core/controller.h"
 #include "core/observation.h"
 #include "core/rng.h"
 #include "learning/policy_net.h"
@@ -33,8 +34,19 @@ struct BcReport {
 /// Fits the normaliser on the demonstrations, then trains the actor mean for
 /// config.bc_epochs epochs (Adam, config.bc_learning_rate, config.bc_minibatch).
 BcReport BehaviourClone(PolicyNet& net, const DemoSet& demos, const TrainConfig& config,
-                        core::Rng* rng);
-BcReport BehaviourClone(PolicyNet& net, const std::string& demos_path, const TrainConfig& config,
-                        core::Rng* rng);
+                        core::Rng* rng, bool update_normalizer = true);
+
+struct DaggerReport {
+  std::int64_t samples = 0;    ///< states labelled this round
+  double success_rate = 0.0;   ///< of the missions flown this round
+};
+
+/// One DAgger round: flies episodes [first, first + count) of `seed` with the policy's mean
+/// action (the expert's with probability beta per step and UAV), the expert shadowing every
+/// step so its own state (routes) follows the flown trajectory; appends each visited state
+/// with the expert's action (projected onto the a_max ball) to `data`.
+DaggerReport DaggerRound(const core::Model& model, PolicyNet& net, core::Controller* expert,
+                         std::uint64_t seed, std::int64_t first, int count, double beta,
+                         core::Rng* rng, DemoSet* data);
 
 }  // namespace vp::learning

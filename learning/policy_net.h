@@ -60,6 +60,8 @@ class PolicyNetImpl : public torch::nn::Module {
   void UpdateNormalizer(const ObsBatch& batch);
 
   const NetConfig& config() const { return config_; }
+  /// Parameters of the value head alone (critic warm-up).
+  std::vector<torch::Tensor> critic_parameters() const { return critic_->parameters(); }
   torch::Tensor log_std;  ///< 3, state-independent
 
  private:

@@ -237,7 +237,7 @@ void WriteCurve(const std::string& path, const std::vector<CurveRow>& curve) {
 
 // checkpoint/ = model.pt + optimizer.pt + state.json, replaced as a whole directory.
 void SaveCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& opt,
-                    const core::Rng& rng, const TrainerState& st) {
+                    torch::optim::Adam& critic_opt, const core::Rng& rng, const TrainerState& st) {
   const fs::path final_dir = fs::path(dir) / "checkpoint";
   const fs::path tmp = fs::path(dir) / "checkpoint.tmp";
   const fs::path old = fs::path(dir) / "checkpoint.old";
@@ -245,6 +245,7 @@ void SaveCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& 
   fs::create_directories(tmp);
   torch::save(net, (tmp / "model.pt").string());
   torch::save(opt, (tmp / "optimizer.pt").string());
+  torch::save(critic_opt, (tmp / "critic_optimizer.pt").string());
   nlohmann::json j;
   j["iteration"] = st.iteration;
   j["env_steps"] = st.env_steps;
@@ -267,11 +268,12 @@ void SaveCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& 
 }
 
 bool LoadCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& opt,
-                    core::Rng* rng, TrainerState* st) {
+                    torch::optim::Adam& critic_opt, core::Rng* rng, TrainerState* st) {
   const fs::path cdir = fs::path(dir) / "checkpoint";
   if (!fs::exists(cdir / "state.json")) return false;
   torch::load(net, (cdir / "model.pt").string());
   torch::load(opt, (cdir / "optimizer.pt").string());
+  torch::load(critic_opt, (cdir / "critic_optimizer.pt").string());
   std::ifstream in(cdir / "state.json");
   nlohmann::json j;
   in >> j;
@@ -326,6 +328,12 @@ TrainConfig LoadTrainConfig(const std::string& path) {
   r.Read("bc_epochs", &c.bc_epochs, 0, 100000);
   r.Read("bc_minibatch", &c.bc_minibatch, 1, 1 << 20);
   r.Read("bc_learning_rate", &c.bc_learning_rate, Bound::kPositive);
+  r.Read("dagger_rounds", &c.dagger_rounds, 0, 1000);
+  r.Read("dagger_episodes", &c.dagger_episodes, 1, 1000000);
+  r.Read("dagger_epochs", &c.dagger_epochs, 1, 1000);
+  r.Read("dagger_beta", &c.dagger_beta, Bound::kNonNegative);
+  r.Read("critic_warmup_iterations", &c.critic_warmup_iterations, 0, 1000000);
+  r.Read("freeze_normalizer", &c.freeze_normalizer);
   r.Finish();
   if (c.gamma > 1.0) r.Fail("gamma", "must be <= 1");
   if (c.gae_lambda > 1.0) r.Fail("gae_lambda", "must be <= 1");
@@ -343,18 +351,43 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
   PolicyNet net(MakeNetConfig(config));
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(config.learning_rate)
                                                 .betas({config.adam_beta1, config.adam_beta2}));
+  torch::optim::Adam critic_opt(net->critic_parameters(),
+                               torch::optim::AdamOptions(config.learning_rate)
+                                   .betas({config.adam_beta1, config.adam_beta2}));
   core::Rng rng(core::DeriveSeed(request.seed, 0x7121A1));
   TrainerState st;
-  const bool resumed = request.resume && LoadCheckpoint(request.out_dir, net, opt, &rng, &st);
+  const bool resumed =
+      request.resume && LoadCheckpoint(request.out_dir, net, opt, critic_opt, &rng, &st);
   if (request.resume && !resumed) {
     std::cerr << "no checkpoint in " << request.out_dir << "/checkpoint: starting fresh\n";
   }
-  if (!resumed && !request.bc_demos.empty()) {
-    const BcReport bc = BehaviourClone(net, request.bc_demos, config, &rng);
-    std::cerr << "behaviour cloning: " << bc.samples << " samples, " << config.bc_epochs
-              << " epochs, action MSE " << bc.first_loss << " -> " << bc.last_loss << " in "
-              << bc.wall_time_s << " s\n";
-    // The value head learns from scratch in PPO; the actor starts from the expert.
+  if (config.dagger_rounds > 0 && !request.expert) {
+    throw io::ConfigError("dagger_rounds: value " + std::to_string(config.dagger_rounds) +
+                          " needs an expert controller (--expert)");
+  }
+  if (!resumed) {
+    // Warm start: the actor imitates the expert; the value head learns from scratch in PPO.
+    DemoSet data;
+    if (!request.bc_demos.empty()) {
+      data = LoadDemoSet(request.bc_demos, net->config().sensing_range);
+      const BcReport bc = BehaviourClone(net, data, config, &rng);
+      std::cerr << "behaviour cloning: " << bc.samples << " samples, " << config.bc_epochs
+                << " epochs, action MSE " << bc.first_loss << " -> " << bc.last_loss << " in "
+                << bc.wall_time_s << " s\n";
+    }
+    if (data.obs.entity_offset.empty()) data.obs.Clear();
+    for (int round = 0; round < config.dagger_rounds; ++round) {
+      const double beta = config.dagger_beta / double(1 << round);
+      const DaggerReport d = DaggerRound(model, net, request.expert, request.seed,
+                                         1000000 + std::int64_t(round) * config.dagger_episodes,
+                                         config.dagger_episodes, beta, &rng, &data);
+      TrainConfig round_config = config;
+      round_config.bc_epochs = config.dagger_epochs;
+      const BcReport bc = BehaviourClone(net, data, round_config, &rng, /*update_normalizer=*/false);
+      std::cerr << "dagger round " << round + 1 << ": beta " << beta << ", policy success "
+                << 100.0 * d.success_rate << " %, " << d.samples << " new samples, " << data.size()
+                << " in all, action MSE " << bc.last_loss << "\n";
+    }
   }
 
   const std::string policy_path = request.out_dir + "/policy.pt";
@@ -366,8 +399,10 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
     CollectRollout(model, net, request.seed,
                    static_cast<std::int64_t>(st.iteration) * config.episodes_per_iteration,
                    config.episodes_per_iteration, &rng, &r);
-    net->UpdateNormalizer(MakeBatch(r.obs));
-    Reevaluate(net, &r);
+    if (!config.freeze_normalizer) {
+      net->UpdateNormalizer(MakeBatch(r.obs));
+      Reevaluate(net, &r);  // old log-probabilities and values under the new statistics
+    }
     for (float& x : r.reward) x *= static_cast<float>(config.reward_scale);
     ComputeGae(r.reward, r.value, r.done, r.next, config.gamma, config.gae_lambda, &r.advantage,
                &r.returns);
@@ -404,9 +439,17 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
           break;
         }
         opt.zero_grad();
-        loss.total.backward();
-        torch::nn::utils::clip_grad_norm_(net->parameters(), config.max_grad_norm);
-        opt.step();
+        critic_opt.zero_grad();
+        if (st.iteration < config.critic_warmup_iterations) {
+          // Only the value head moves: the shared encoder and the actor stay as cloned.
+          loss.value.backward();
+          torch::nn::utils::clip_grad_norm_(net->critic_parameters(), config.max_grad_norm);
+          critic_opt.step();
+        } else {
+          loss.total.backward();
+          torch::nn::utils::clip_grad_norm_(net->parameters(), config.max_grad_norm);
+          opt.step();
+        }
         last_kl = loss.approx_kl.item<double>();
         last_clip = loss.clip_fraction.item<double>();
         last_vloss = loss.value.item<double>();
@@ -440,7 +483,7 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
     }
     const bool last = st.env_steps >= request.env_steps;
     if (last || st.iteration % config.checkpoint_every == 0) {
-      SaveCheckpoint(request.out_dir, net, opt, rng, st);
+      SaveCheckpoint(request.out_dir, net, opt, critic_opt, rng, st);
       SavePolicy(net, policy_path);
       WriteCurve(request.out_dir + "/learning_curve.csv", st.curve);
     }

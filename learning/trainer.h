@@ -2,6 +2,7 @@
 /// PPO-GAE training of the DREAM (DeepSet) and NNO policies, with an optional behaviour-cloning
 /// warm start from demonstrations. No torch in this header.
 
+#include "core/controller.h"
 #include "core/io/config_reader.h"
 
 #include <cstdint>
@@ -38,6 +39,24 @@ struct TrainConfig {
   int bc_epochs = 10;                ///< behaviour cloning passes over the demonstrations
   int bc_minibatch = 256;
   double bc_learning_rate = 1e-3;
+
+  /// DAgger after the warm start (needs an expert controller): each round flies
+  /// dagger_episodes with the policy in control (the expert's action applied with probability
+  /// beta, halved every round), labels every visited state with the expert's action, and
+  /// retrains on all data so far for dagger_epochs.
+  int dagger_rounds = 0;
+  int dagger_episodes = 40;
+  int dagger_epochs = 4;
+  double dagger_beta = 0.5;
+
+  /// PPO iterations at the start in which only the critic learns (the actor of a cloned
+  /// policy is kept until the value function can judge it).
+  int critic_warmup_iterations = 0;
+
+  /// Keep the input normalisation fixed during PPO. Set it after a warm start: the statistics
+  /// of the expert's states are what the cloned actor was fitted to, and re-fitting them to a
+  /// worse policy's rollouts shifts every input and degrades the actor.
+  bool freeze_normalizer = false;
 };
 
 /// Reads a training config file; unknown keys and bad values throw io::ConfigError.
@@ -51,6 +70,7 @@ struct TrainRequest {
   bool resume = false;
   std::string bc_demos;              ///< demonstrations file for a warm start ("" = none)
   bool progress = true;              ///< one progress line per iteration on stderr
+  core::Controller* expert = nullptr; ///< labels states for DAgger (not owned)
 };
 
 struct TrainOutcome {

@@ -82,6 +82,7 @@ struct MarginCase {
   double offset;  // centre gap minus threshold
   bool collides;
 };
+void PrintTo(const MarginCase& c, std::ostream* os) { *os << "offset " << c.offset; }
 
 class UavUavMarginTest : public ::testing::TestWithParam<MarginCase> {};
 
@@ -103,7 +104,11 @@ TEST_P(UavUavMarginTest, CollisionExactlyAtTheMargin) {
 
 INSTANTIATE_TEST_SUITE_P(JustInsideAndOutside, UavUavMarginTest,
                          ::testing::Values(MarginCase{-1e-9, true}, MarginCase{0.0, true},
-                                           MarginCase{1e-9, false}, MarginCase{0.05, false}));
+                                           MarginCase{1e-9, false}, MarginCase{0.05, false}),
+                         [](const ::testing::TestParamInfo<MarginCase>& info) {
+                           const char* names[] = {"JustInside", "Exactly", "JustOutside", "Clear"};
+                           return std::string(names[info.index]);
+                         });
 
 TEST(StepTest, UavNceCollisionAtTheMargin) {
   const Model model = StillNceModel();

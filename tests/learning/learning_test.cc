@@ -92,7 +92,11 @@ TEST_P(DeepSetPoolingTest, EmptySetHasADefinedEmbedding) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Poolings, DeepSetPoolingTest,
-                         ::testing::Values(Pooling::kMean, Pooling::kSum, Pooling::kMax));
+                         ::testing::Values(Pooling::kMean, Pooling::kSum, Pooling::kMax),
+                         [](const ::testing::TestParamInfo<Pooling>& info) {
+                           const char* names[] = {"Mean", "Sum", "Max"};
+                           return std::string(names[static_cast<int>(info.param)]);
+                         });
 
 TEST(NnoTest, KeepsTheKNearestInOrderAndZeroPads) {
   torch::manual_seed(4);

@@ -1,0 +1,27 @@
+# Training recipe of the shipped DREAM policy (data/policies/dream.pt); README "Shipped policies".
+# Table I values where the paper gives them; departures are marked [2-core] and explained there.
+algo: dream
+pooling: mean
+sensing_range: 1.5          # m [2-core]: fewer, nearer entities per UAV (paper/SPEC default 3 m)
+init_log_std: -2.0          # std 0.14 m/s^2 after cloning, so PPO explores near the expert
+episodes_per_iteration: 8
+epochs: 4
+minibatch: 256              # [2-core] Table I: 64
+learning_rate: 0.0001
+adam_beta1: 0.9
+adam_beta2: 0.999
+gamma: 0.99
+gae_lambda: 0.95
+clip: 0.2
+entropy_coef: 0.01
+value_coef: 0.5
+max_grad_norm: 0.5
+reward_scale: 0.01
+threads: 1
+checkpoint_every: 1
+bc_epochs: 30
+bc_minibatch: 512
+bc_learning_rate: 0.001
+dagger_rounds: 0             # DAgger with the potential expert made cloning worse here (see README)
+critic_warmup_iterations: 5
+freeze_normalizer: true     # statistics of the expert's states, fixed after cloning
