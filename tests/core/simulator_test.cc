@@ -102,13 +102,15 @@ TEST_P(UavUavMarginTest, CollisionExactlyAtTheMargin) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(JustInsideAndOutside, UavUavMarginTest,
+std::string MarginName(const ::testing::TestParamInfo<MarginCase>& info) {
+  static const char* const kNames[] = {"JustInside", "Exactly", "JustOutside", "Clear"};
+  return kNames[info.index];
+}
+
+INSTANTIATE_TEST_SUITE_P(Margins, UavUavMarginTest,
                          ::testing::Values(MarginCase{-1e-9, true}, MarginCase{0.0, true},
                                            MarginCase{1e-9, false}, MarginCase{0.05, false}),
-                         [](const ::testing::TestParamInfo<MarginCase>& info) {
-                           const char* names[] = {"JustInside", "Exactly", "JustOutside", "Clear"};
-                           return std::string(names[info.index]);
-                         });
+                         MarginName);
 
 TEST(StepTest, UavNceCollisionAtTheMargin) {
   const Model model = StillNceModel();
