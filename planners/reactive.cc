@@ -62,20 +62,36 @@ bool PadApproachPoint(const core::Model& model, int pad, double radius, Vec3* po
   return true;
 }
 
-void PotentialController::BeginEpisode(const core::Model& model, const core::EpisodeState& state) {
-  routes_.assign(state.uavs.size(), {});
-  if (!config_.lower_pad_approach) return;
-  for (std::size_t i = 0; i < state.uavs.size(); ++i) {
-    const core::Mission& m = state.uavs[i].mission;
-    Vec3 approach;
-    if (!PadApproachPoint(model, m.pad, config_.approach_radius, &approach)) continue;
-    if (m.type == core::MissionType::kLanding) {
-      // Descend outside the vertiport, then slide in under the upper layer.
-      routes_[i] = {Vec3(approach.x(), approach.y(), m.start.z()), approach};
-    } else {
-      routes_[i] = {approach, Vec3(approach.x(), approach.y(), m.destination.z())};
-    }
+Vec3 PotentialController::CurrentTarget(const core::Model& model, const core::UavState& uav,
+                                       bool* is_destination) const {
+  const core::Mission& m = uav.mission;
+  *is_destination = true;
+  Vec3 column;
+  if (!config_.lower_pad_approach ||
+      !PadApproachPoint(model, m.pad, config_.approach_radius, &column)) {
+    return m.destination;
   }
+  const Vec3& p = uav.p;
+  const double to_column = std::hypot(p.x() - column.x(), p.y() - column.y());
+  const bool in_column = to_column < config_.column_capture;
+  const bool in_corridor = std::hypot(p.x(), p.y()) < config_.approach_radius - config_.column_capture &&
+                           p.z() < config_.corridor_height;
+  const bool at_column_foot = (p - column).norm() < config_.waypoint_tolerance;
+  *is_destination = false;
+  if (m.type == core::MissionType::kLanding) {
+    if (in_corridor || at_column_foot) {
+      *is_destination = true;
+      return m.destination;
+    }
+    if (in_column) return column;  // descend to the corridor height
+    // Head for the top of the column at the current height (never below the corridor).
+    return Vec3(column.x(), column.y(), std::max(p.z(), config_.corridor_height + 0.3));
+  }
+  if (in_corridor) return column;  // slide out under the upper layer
+  const Vec3 column_top(column.x(), column.y(), m.destination.z());
+  if (in_column && (p - column_top).norm() > config_.waypoint_tolerance) return column_top;
+  *is_destination = true;
+  return m.destination;
 }
 
 void PotentialController::Act(const core::Model& model, const core::EpisodeState& state,
@@ -85,13 +101,9 @@ void PotentialController::Act(const core::Model& model, const core::EpisodeState
   for (std::size_t i = 0; i < state.uavs.size(); ++i) {
     const core::UavState& u = state.uavs[i];
     if (!u.active()) continue;
-    std::vector<Vec3>& route = routes_[i];
-    while (!route.empty() && (route.front() - u.p).norm() < config_.waypoint_tolerance) {
-      route.erase(route.begin());
-    }
-    const bool final_leg = route.empty();
-    Vec3 v_des = ApproachVelocity(config_.gains, u.p,
-                                  final_leg ? u.mission.destination : route.front(), final_leg);
+    bool final_leg = true;
+    const Vec3 target = CurrentTarget(model, u, &final_leg);
+    Vec3 v_des = ApproachVelocity(config_.gains, u.p, target, final_leg);
 
     auto repel = [&](const Vec3& away, double distance, double influence, double sideways) {
       if (distance >= influence) return;

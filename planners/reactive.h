@@ -42,23 +42,31 @@ struct PotentialConfig {
   double structure_influence = 0.12; ///< m, components repel from here (< the corridor's 0.2 m)
   double repulsion_speed = 1.2;      ///< m/s of repulsive velocity at contact
   double tangential_ratio = 0.5;     ///< sideways share of UAV-UAV repulsion (breaks symmetry)
-  bool lower_pad_approach = true;    ///< route lower-pad missions through a side waypoint
-  double approach_radius = 1.9;      ///< m from the spine axis of that waypoint
+  bool lower_pad_approach = true;    ///< route lower-pad missions through a side column
+  double approach_radius = 1.9;      ///< m from the spine axis of that column
+  double column_capture = 0.25;      ///< m: horizontally this close to the column = in it
+  double corridor_height = 1.25;     ///< m: below this, inside the approach radius = in the corridor
   double waypoint_tolerance = 0.15;  ///< m
 };
 
+/// Stateless: the command depends on the current state only, so the controller can label any
+/// state (DAgger) and needs no episode bookkeeping.
 class PotentialController : public core::Controller {
  public:
   explicit PotentialController(PotentialConfig config = {}) : config_(config) {}
   std::string name() const override { return "potential"; }
-  void BeginEpisode(const core::Model& model, const core::EpisodeState& state) override;
   void Act(const core::Model& model, const core::EpisodeState& state,
            const core::Observation* observation, std::vector<core::Vec3>* actions) override;
 
+  /// Where UAV `uav` should head now, and whether that is its destination (brake there).
+  /// Lower-pad missions go through a vertical column outside the vertiport: a landing UAV
+  /// flies to the column, descends in it, then slides in under the upper layer; a takeoff UAV
+  /// slides out to the column first, climbs in it, then heads for its destination.
+  core::Vec3 CurrentTarget(const core::Model& model, const core::UavState& uav,
+                           bool* is_destination) const;
+
  private:
   PotentialConfig config_;
-  /// Per UAV: remaining route (waypoints before the destination), next first.
-  std::vector<std::vector<core::Vec3>> routes_;
 };
 
 /// The approach waypoint of a pad, or none (upper pads are reached from above).
