@@ -8,6 +8,7 @@
 #include "core/metrics.h"
 #include "core/runner.h"
 #include "core/trajectory_recorder.h"
+#include "planners/safety/safety_layer.h"
 
 #include <nlohmann/json.hpp>
 #include <unistd.h>
@@ -25,6 +26,7 @@ struct RunArgs {
   std::string scenario;
   std::string controller;
   std::string safety = "none";
+  std::string safety_fallback = "nominal";
   std::int64_t episodes = 100;
   std::uint64_t seed = 0;
   bool seed_given = false;
@@ -88,6 +90,11 @@ int Run(const RunArgs& args) {
   }
   const core::Model model = core::Model::Load(args.scenario);
   std::unique_ptr<core::Controller> controller = MakeController(args.controller, model);
+  if (args.safety == "ipopt") {
+    safety::SafetyConfig safety_config;
+    safety_config.fallback = safety::ParseFallbackMode(args.safety_fallback);
+    controller = std::make_unique<safety::SafetyLayer>(std::move(controller), safety_config);
+  }
   io::EnsureWritableDirectory(args.out);
 
   std::unique_ptr<core::TrajectoryRecorder> recorder;
@@ -117,6 +124,10 @@ int Run(const RunArgs& args) {
   core::WriteStructureBreakdown(model, run, &j["structure_collisions_by_component"]);
   nlohmann::json stats = nlohmann::json::object();
   controller->WriteStats(&stats);
+  if (stats.contains("safety_stats")) {
+    j["safety_stats"] = stats["safety_stats"];
+    stats.erase("safety_stats");
+  }
   j["controller_stats"] = stats;
 
   WriteEpisodesCsv(args.out + "/episodes.csv", model, run);
@@ -137,8 +148,13 @@ void RegisterRun(CLI::App* root, CommandList* commands) {
   CLI::App* app = root->add_subcommand("run", "Fly a controller through seeded episodes");
   app->add_option("--scenario", args->scenario, "scenario file")->required();
   app->add_option("--controller", args->controller,
-                  "straight | potential")->required();
-  app->add_option("--safety", args->safety, "safety layer")->check(CLI::IsMember({"none"}))
+                  "straight | potential | ompl:<RRT|SST|KPIECE1|EST|PDST>")->required();
+  app->add_option("--safety", args->safety, "safety layer")
+      ->check(CLI::IsMember({"none", "ipopt"}))
+      ->capture_default_str();
+  app->add_option("--safety-fallback", args->safety_fallback,
+                  "with --safety ipopt: action when no safe one is found")
+      ->check(CLI::IsMember({"nominal", "brake"}))
       ->capture_default_str();
   app->add_option("--episodes", args->episodes, "number of episodes")->capture_default_str();
   app->add_option("--seed", args->seed, "episode seed (default: the scenario's)")
