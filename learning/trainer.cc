@@ -325,6 +325,7 @@ TrainConfig LoadTrainConfig(const std::string& path) {
   r.Read("reward_scale", &c.reward_scale, Bound::kPositive);
   r.Read("threads", &c.threads, 1, 256);
   r.Read("checkpoint_every", &c.checkpoint_every, 1, 1000000);
+  r.Read("snapshot_every", &c.snapshot_every, 0, 1000000);
   r.Read("bc_epochs", &c.bc_epochs, 0, 100000);
   r.Read("bc_minibatch", &c.bc_minibatch, 1, 1 << 20);
   r.Read("bc_learning_rate", &c.bc_learning_rate, Bound::kPositive);
@@ -361,6 +362,7 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
   if (request.resume && !resumed) {
     std::cerr << "no checkpoint in " << request.out_dir << "/checkpoint: starting fresh\n";
   }
+  const auto t0 = Clock::now();  // the curve's wall time includes the warm start
   if (config.dagger_rounds > 0 && !request.expert) {
     throw io::ConfigError("dagger_rounds: value " + std::to_string(config.dagger_rounds) +
                           " needs an expert controller (--expert)");
@@ -386,12 +388,12 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
       const BcReport bc = BehaviourClone(net, data, round_config, &rng, /*update_normalizer=*/false);
       std::cerr << "dagger round " << round + 1 << ": beta " << beta << ", policy success "
                 << 100.0 * d.success_rate << " %, " << d.samples << " new samples, " << data.size()
-                << " in all, action MSE " << bc.last_loss << "\n";
+                << " in all, action MSE " << bc.last_loss << ", "
+                << std::chrono::duration<double>(Clock::now() - t0).count() << " s since start\n";
     }
   }
 
   const std::string policy_path = request.out_dir + "/policy.pt";
-  const auto t0 = Clock::now();
   const double wall_before = st.wall_time_s;
   TrainOutcome outcome;
   while (st.env_steps < request.env_steps) {
@@ -486,6 +488,11 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
       SaveCheckpoint(request.out_dir, net, opt, critic_opt, rng, st);
       SavePolicy(net, policy_path);
       WriteCurve(request.out_dir + "/learning_curve.csv", st.curve);
+    }
+    if (config.snapshot_every > 0 && st.iteration % config.snapshot_every == 0) {
+      const fs::path dir = fs::path(request.out_dir) / "snapshots";
+      fs::create_directories(dir);
+      SavePolicy(net, (dir / ("policy_" + std::to_string(st.env_steps) + ".pt")).string());
     }
   }
   outcome.env_steps = st.env_steps;

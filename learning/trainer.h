@@ -35,6 +35,9 @@ struct TrainConfig {
   int threads = 2;                   ///< LibTorch intra-op threads (set explicitly)
 
   int checkpoint_every = 1;          ///< iterations between checkpoints
+  /// Every this many iterations also keep snapshots/policy_<env steps>.pt (0: never), for
+  /// choosing a policy on validation episodes afterwards (`vertiport run` on another seed).
+  int snapshot_every = 0;
 
   int bc_epochs = 10;                ///< behaviour cloning passes over the demonstrations
   int bc_minibatch = 256;

@@ -19,6 +19,7 @@ max_grad_norm: 0.5
 reward_scale: 0.01
 threads: 1
 checkpoint_every: 1
+snapshot_every: 10          # policy snapshots for selection on validation episodes (seed 2)
 bc_epochs: 20
 bc_minibatch: 512
 bc_learning_rate: 0.001
