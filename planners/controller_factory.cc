@@ -1,5 +1,7 @@
 #include "planners/controller_factory.h"
 
+#include "planners/ompl_config.h"
+#include "planners/ompl_controller.h"
 #include "planners/reactive.h"
 
 namespace vp::planners {
@@ -8,6 +10,10 @@ std::unique_ptr<core::Controller> MakeClassicalController(const std::string& nam
                                                           const core::Model& model) {
   if (name == "straight") return std::make_unique<StraightController>();
   if (name == "potential") return std::make_unique<PotentialController>();
+  // Throws io::ConfigError listing the valid planners for an unknown one.
+  if (name.rfind("ompl:", 0) == 0) {
+    return std::make_unique<OmplController>(model, name, ParseOmplControllerName(name));
+  }
   return nullptr;
 }
 
