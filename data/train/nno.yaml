@@ -19,13 +19,13 @@ max_grad_norm: 0.5
 reward_scale: 0.01
 threads: 1
 checkpoint_every: 1
-snapshot_every: 10          # policy snapshots for selection on validation episodes (seed 2)
+snapshot_every: 5          # policy snapshots for selection on validation episodes (seed 2)
 bc_epochs: 20
 bc_minibatch: 512
 bc_learning_rate: 0.001
-dagger_rounds: 4            # then DAgger with the potential expert (--expert potential)
+dagger_rounds: 6            # then DAgger with the potential expert (--expert potential)
 dagger_episodes: 40
-dagger_epochs: 4
+dagger_epochs: 6
 dagger_beta: 0.5
 critic_warmup_iterations: 5
 freeze_normalizer: true     # statistics of the expert's states, fixed after cloning
