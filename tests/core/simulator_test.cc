@@ -290,8 +290,10 @@ TEST(MissionTest, AssignmentInvariantsOverManySeeds) {
     }
     for (std::size_t i = 0; i < starts.size(); ++i) {
       for (std::size_t j = 0; j < starts.size(); ++j) {
-        if (i != j) EXPECT_NE(starts[i], starts[j]);
-        if (i != j) EXPECT_NE(ends[i], ends[j]);
+        if (i != j) {
+          EXPECT_NE(starts[i], starts[j]);
+          EXPECT_NE(ends[i], ends[j]);
+        }
         EXPECT_NE(starts[i], ends[j]);  // nobody's start is anybody's destination
       }
     }
