@@ -7,5 +7,8 @@ bash scripts/install-deps.sh
 build_dir="${VP_BUILD_DIR:-build}"
 generator=()
 command -v ninja >/dev/null && generator=(-G Ninja)
-cmake -S . -B "$build_dir" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release "$@"
+# ccache (when installed) makes rebuilds of unchanged sources nearly free.
+launcher=()
+command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+cmake -S . -B "$build_dir" "${generator[@]}" "${launcher[@]}" -DCMAKE_BUILD_TYPE=Release "$@"
 cmake --build "$build_dir" --parallel "${VP_JOBS:-2}"

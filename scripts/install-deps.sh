@@ -5,7 +5,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake pkg-config ninja-build
+  build-essential cmake pkg-config ninja-build ccache
   libompl-dev libboost-filesystem-dev libboost-serialization-dev libboost-system-dev
   libboost-program-options-dev
   libfcl-dev libccd-dev liboctomap-dev libeigen3-dev
