@@ -15,7 +15,7 @@ std::unique_ptr<core::Controller> MakeController(const std::string& name, const 
 #endif
   throw io::ConfigError("--controller: unknown controller '" + name +
                         "' (known: straight, potential, ompl:<RRT|SST|KPIECE1|EST|PDST>, "
-                        "dream:<policy file>, nno:<policy file>)");
+                        "dream:<policy file>, nno:<policy file>, replay:<actions file>)");
 }
 
 }  // namespace vp::apps

@@ -4,6 +4,7 @@
 add_library(vp_planners
   reactive.cc
   controller_factory.cc
+  replay_controller.cc
   ompl_config.cc
   ompl_world.cc
   ompl_planner.cc

@@ -3,6 +3,7 @@
 #include "planners/ompl_config.h"
 #include "planners/ompl_controller.h"
 #include "planners/reactive.h"
+#include "planners/replay_controller.h"
 
 namespace vp::planners {
 
@@ -13,6 +14,9 @@ std::unique_ptr<core::Controller> MakeClassicalController(const std::string& nam
   // Throws io::ConfigError listing the valid planners for an unknown one.
   if (name.rfind("ompl:", 0) == 0) {
     return std::make_unique<OmplController>(model, name, ParseOmplControllerName(name));
+  }
+  if (name.rfind("replay:", 0) == 0) {
+    return std::make_unique<ReplayController>(name.substr(7), model.config().num_uavs);
   }
   return nullptr;
 }
