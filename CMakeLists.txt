@@ -13,6 +13,7 @@ endif()
 option(VP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(VP_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
 option(VP_BUILD_LEARNING "Build the LibTorch policies (learning/)" ON)
+option(VP_BUILD_PYTHON "Build the vertiport Python module (python/, needs pybind11-dev)" ON)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
@@ -48,6 +49,9 @@ if(VP_BUILD_LEARNING)
   add_subdirectory(learning)
 endif()
 add_subdirectory(apps)
+if(VP_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(VP_BUILD_TESTS)
   enable_testing()

@@ -13,6 +13,7 @@ packages=(
   libtorch-dev libopenblas0-pthread
   libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-torch
 )
 
 missing=()

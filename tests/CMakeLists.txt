@@ -23,3 +23,19 @@ endif()
 if(VP_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+
+# Python tests (pytest from Debian, tests/python/), one CTest entry per file. Without the
+# module (no pybind11 at configure time) they report "vertiport Python module not built" and
+# CTest lists them as skipped.
+if(VP_BUILD_PYTHON AND Python_EXECUTABLE)
+  file(GLOB python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+  foreach(test_file ${python_tests})
+    get_filename_component(name ${test_file} NAME_WE)
+    add_test(NAME python_${name}
+      COMMAND ${Python_EXECUTABLE} -m pytest -q -rs -p no:cacheprovider ${test_file}
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(python_${name} PROPERTIES
+      ENVIRONMENT "VP_PYTHON_DIR=${CMAKE_BINARY_DIR}/python;VP_VERTIPORT_BIN=$<TARGET_FILE:vertiport>;PYTHONDONTWRITEBYTECODE=1"
+      SKIP_REGULAR_EXPRESSION "vertiport Python module not built")
+  endforeach()
+endif()

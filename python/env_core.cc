@@ -1,0 +1,219 @@
+#include "python/env_core.h"
+
+#include "core/io/config_reader.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+#include <stdexcept>
+
+namespace vp::python {
+namespace {
+
+enum class Range { kPositive, kNonNegative, kAny, kProbability };
+
+struct Field {
+  const char* name;
+  bool integer;
+  double lo, hi;  // integers: inclusive bounds
+  Range range;
+  double* (*real)(core::ScenarioConfig*);
+  int* (*whole)(core::ScenarioConfig*);
+};
+
+// The same ranges as LoadScenarioConfig (core/scenario.cc) enforces on the YAML fields.
+const std::vector<Field>& Fields() {
+  static const std::vector<Field> fields = {
+      {"dt", false, 0, 0, Range::kPositive, [](core::ScenarioConfig* c) { return &c->dt; }, nullptr},
+      {"horizon_steps", true, 1, 1000000, Range::kAny, nullptr, [](core::ScenarioConfig* c) { return &c->horizon_steps; }},
+      {"num_uavs", true, 1, 1000, Range::kAny, nullptr, [](core::ScenarioConfig* c) { return &c->num_uavs; }},
+      {"uav_radius", false, 0, 0, Range::kPositive, [](core::ScenarioConfig* c) { return &c->uav_radius; }, nullptr},
+      {"v_max", false, 0, 0, Range::kPositive, [](core::ScenarioConfig* c) { return &c->v_max; }, nullptr},
+      {"a_max", false, 0, 0, Range::kPositive, [](core::ScenarioConfig* c) { return &c->a_max; }, nullptr},
+      {"landing_probability", false, 0, 0, Range::kProbability, [](core::ScenarioConfig* c) { return &c->landing_probability; }, nullptr},
+      {"num_nces", true, 0, 1000, Range::kAny, nullptr, [](core::ScenarioConfig* c) { return &c->num_nces; }},
+      {"nce_radius", false, 0, 0, Range::kPositive, [](core::ScenarioConfig* c) { return &c->nce_radius; }, nullptr},
+      {"nce_speed", false, 0, 0, Range::kNonNegative, [](core::ScenarioConfig* c) { return &c->nce_speed; }, nullptr},
+      {"delta", false, 0, 0, Range::kNonNegative, [](core::ScenarioConfig* c) { return &c->delta; }, nullptr},
+      {"eps_dis", false, 0, 0, Range::kPositive, [](core::ScenarioConfig* c) { return &c->eps_dis; }, nullptr},
+      {"eps_spd", false, 0, 0, Range::kPositive, [](core::ScenarioConfig* c) { return &c->eps_spd; }, nullptr},
+      {"sensing_range", false, 0, 0, Range::kPositive, [](core::ScenarioConfig* c) { return &c->sensing_range; }, nullptr},
+      {"reward_success", false, 0, 0, Range::kAny, [](core::ScenarioConfig* c) { return &c->reward.success; }, nullptr},
+      {"reward_collision", false, 0, 0, Range::kAny, [](core::ScenarioConfig* c) { return &c->reward.collision; }, nullptr},
+      {"reward_boundary", false, 0, 0, Range::kAny, [](core::ScenarioConfig* c) { return &c->reward.boundary; }, nullptr},
+      {"reward_limit", false, 0, 0, Range::kAny, [](core::ScenarioConfig* c) { return &c->reward.limit; }, nullptr},
+      {"reward_step", false, 0, 0, Range::kAny, [](core::ScenarioConfig* c) { return &c->reward.step; }, nullptr},
+      {"reward_progress", false, 0, 0, Range::kAny, [](core::ScenarioConfig* c) { return &c->reward.progress; }, nullptr},
+  };
+  return fields;
+}
+
+std::string Str(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+}  // namespace
+
+const std::vector<std::string>& OverrideNames() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n;
+    for (const Field& f : Fields()) n.push_back(f.name);
+    return n;
+  }();
+  return names;
+}
+
+void ApplyOverride(core::ScenarioConfig* config, const std::string& key, double value) {
+  const std::string where = "override '" + key + "'";
+  for (const Field& f : Fields()) {
+    if (key != f.name) continue;
+    if (!std::isfinite(value)) throw io::ConfigError(where + ": value " + Str(value) + " is not finite");
+    if (f.integer) {
+      if (value != std::floor(value) || value < f.lo || value > f.hi) {
+        throw io::ConfigError(where + ": value " + Str(value) + " must be an integer in [" + Str(f.lo) +
+                              ", " + Str(f.hi) + "]");
+      }
+      *f.whole(config) = static_cast<int>(value);
+      return;
+    }
+    if ((f.range == Range::kPositive && !(value > 0)) ||
+        (f.range == Range::kNonNegative && !(value >= 0)) ||
+        (f.range == Range::kProbability && !(value >= 0 && value <= 1))) {
+      const char* need = f.range == Range::kPositive ? "> 0" : f.range == Range::kNonNegative ? ">= 0" : "in [0, 1]";
+      throw io::ConfigError(where + ": value " + Str(value) + " must be " + need);
+    }
+    *f.real(config) = value;
+    return;
+  }
+  std::string known;
+  for (const std::string& n : OverrideNames()) known += (known.empty() ? "" : ", ") + n;
+  throw io::ConfigError(where + ": unknown (known: " + known + ")");
+}
+
+ObservationLayout MakeLayout(const core::Model& model, int max_entities) {
+  const core::ScenarioConfig& c = model.config();
+  const int all = (c.num_uavs - 1) + c.num_nces + model.num_components();
+  ObservationLayout l;
+  l.max_entities = max_entities < 0 ? all : std::min(max_entities, all);
+  l.ego_offset = 0;
+  l.entities_offset = core::kEgoFeatures;
+  l.mask_offset = l.entities_offset + l.max_entities * core::kEntityFeatures;
+  l.size = l.mask_offset + l.max_entities;
+  return l;
+}
+
+void WritePaddedObservation(const core::Model& model, const core::EpisodeState& state, int uav,
+                            const ObservationLayout& layout, core::Observation* scratch, float* out) {
+  scratch->Clear();
+  core::AppendAgentObservation(model, state, uav, scratch);
+  const int k = std::min(scratch->num_entities(0), layout.max_entities);
+  const int pad = layout.max_entities - k;
+  std::memcpy(out + layout.ego_offset, scratch->ego.data(), sizeof(float) * core::kEgoFeatures);
+  float* rows = out + layout.entities_offset;
+  std::memcpy(rows, scratch->entities.data(), sizeof(float) * k * core::kEntityFeatures);
+  std::memset(rows + k * core::kEntityFeatures, 0, sizeof(float) * pad * core::kEntityFeatures);
+  float* mask = out + layout.mask_offset;
+  std::fill(mask, mask + k, 1.0f);
+  std::fill(mask + k, mask + layout.max_entities, 0.0f);
+}
+
+Batch::Batch(const core::Model& model, std::uint64_t seed, int num_envs,
+             const ObservationLayout& layout, const BatchBuffers& buffers)
+    : model_(&model), layout_(layout), buf_(buffers), num_envs_(num_envs) {
+  Reset(seed);
+}
+
+void Batch::Reset(std::uint64_t seed) {
+  env_ = std::make_unique<core::VectorEnv>(*model_, seed, num_envs_);
+  const int u = model_->config().num_uavs;
+  const std::size_t cells = static_cast<std::size_t>(num_envs_) * u;
+  std::fill(buf_.rewards, buf_.rewards + cells, 0.0);
+  std::fill(buf_.terminated, buf_.terminated + cells, 0);
+  std::fill(buf_.truncated, buf_.truncated + cells, 0);
+  std::fill(buf_.events, buf_.events + cells, 0);
+  std::fill(buf_.collision_kind, buf_.collision_kind + cells, 0);
+  std::fill(buf_.done, buf_.done + num_envs_, 0);
+  WriteObservations();
+}
+
+void Batch::CheckActions() const {
+  const int u = model_->config().num_uavs;
+  for (int e = 0; e < num_envs_; ++e) {
+    const core::EpisodeState& s = env_->state(e);
+    for (int i = 0; i < u; ++i) {
+      if (!s.uavs[i].active()) continue;
+      const double* a = buf_.actions + (static_cast<std::size_t>(e) * u + i) * 3;
+      if (!std::isfinite(a[0]) || !std::isfinite(a[1]) || !std::isfinite(a[2])) {
+        throw std::invalid_argument("VectorEnv.step: action of env " + std::to_string(e) + " uav " +
+                                    std::to_string(i) + " is not finite (" + Str(a[0]) + ", " +
+                                    Str(a[1]) + ", " + Str(a[2]) + ")");
+      }
+    }
+  }
+}
+
+int Batch::Step() {
+  const int u = model_->config().num_uavs;
+  auto& actions = env_->actions();
+  for (int e = 0; e < num_envs_; ++e) {
+    const double* a = buf_.actions + static_cast<std::size_t>(e) * u * 3;
+    for (int i = 0; i < u; ++i) actions[e][i] = core::Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
+  }
+  const int steps = env_->Step();
+  for (int e = 0; e < num_envs_; ++e) {
+    const core::StepResult& r = env_->result(e);
+    const std::size_t row = static_cast<std::size_t>(e) * u;
+    for (int i = 0; i < u; ++i) {
+      buf_.rewards[row + i] = r.rewards[i];
+      buf_.terminated[row + i] = 0;
+      buf_.events[row + i] = 0;
+      buf_.collision_kind[row + i] = 0;
+      agent_steps_ += r.was_active[i];
+    }
+    for (const core::StepEvent& ev : r.events) {
+      const std::size_t cell = row + ev.uav;
+      if (ev.type == core::EventType::kSuccess) {
+        buf_.events[cell] |= kEventSuccess;
+        buf_.terminated[cell] = 1;
+      } else if (ev.type == core::EventType::kCollision) {
+        buf_.events[cell] |= kEventCollision;
+        buf_.terminated[cell] = 1;
+        buf_.collision_kind[cell] = static_cast<std::int8_t>(ev.with_kind);
+      } else {
+        buf_.events[cell] |= kEventBoundaryExit;
+      }
+    }
+    // The state was already reset after a done, so timeouts follow from the result alone: at
+    // the episode's end every UAV that was flying and did not terminate ran out of time.
+    for (int i = 0; i < u; ++i) {
+      buf_.truncated[row + i] = r.done && r.was_active[i] && !buf_.terminated[row + i];
+    }
+    buf_.done[e] = r.done;
+  }
+  WriteObservations();
+  return steps;
+}
+
+void Batch::WriteObservations() {
+  const int u = model_->config().num_uavs;
+  for (int e = 0; e < num_envs_; ++e) {
+    const core::EpisodeState& s = env_->state(e);
+    buf_.episode[e] = s.episode;
+    buf_.t[e] = s.t;
+    for (int i = 0; i < u; ++i) {
+      const std::size_t cell = static_cast<std::size_t>(e) * u + i;
+      float* out = buf_.observations + cell * layout_.size;
+      buf_.agent_mask[cell] = s.uavs[i].active();
+      if (s.uavs[i].active()) {
+        WritePaddedObservation(*model_, s, i, layout_, &scratch_, out);
+      } else {
+        std::memset(out, 0, sizeof(float) * layout_.size);
+      }
+    }
+  }
+}
+
+}  // namespace vp::python
