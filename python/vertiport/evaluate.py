@@ -33,7 +33,8 @@ def evaluate(policy, scenario=DEFAULT_SCENARIO, episodes=100, seed=1, safety="no
              **overrides):
     """Flies episodes 0..episodes-1 of `seed` and returns the summary (the keys of
     summary.json). `policy`: a controller name (as `vertiport run --controller`) or a callable
-    policy(env, observations) -> {agent: action}. With safety="ipopt" a name gets the C++
+    policy(env, observations) -> {agent: action}, called with the observations of the agents
+    still flying (env.agents). With safety="ipopt" a name gets the C++
     safety layer, a callable's actions go through SafetyFilter."""
     from .controllers import SafetyFilter
 
@@ -52,7 +53,7 @@ def evaluate(policy, scenario=DEFAULT_SCENARIO, episodes=100, seed=1, safety="no
         obs, _ = env.reset(seed=seed, options={"episode": k})
         limit_steps = 0
         while env.agents:
-            obs, _, _, _, infos = env.step(act(env, obs))
+            obs, _, _, _, infos = env.step(act(env, {a: obs[a] for a in env.agents}))
             limit_steps += sum(1 for i in infos.values() if i.get("limit_exceeded"))
         acc.add_episode(env, limit_steps)
     summary = acc.summary(time.perf_counter() - start)
