@@ -140,6 +140,8 @@ class ParallelEnv:
         return obs, {a: {} for a in self.agents}
 
     def step(self, actions):
+        if not isinstance(actions, dict):
+            raise TypeError(f"step: actions must be a dict {{agent: action (3,)}}, got {type(actions).__name__}")
         obs, rewards, terms, truncs, infos, self.agents = self._env.step_dicts(actions)
         if self.render_mode == "replay":
             self.render()

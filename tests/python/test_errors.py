@@ -51,6 +51,11 @@ def test_missing_and_unknown_agents(env):
         env.step(actions)
 
 
+def test_actions_not_a_dict(env):
+    with pytest.raises(TypeError, match="must be a dict"):
+        env.step(np.zeros((6, 3)))
+
+
 def test_step_before_reset():
     e = vertiport.ParallelEnv(PAPER, seed=1)
     with pytest.raises(RuntimeError, match="reset"):
