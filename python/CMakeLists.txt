@@ -27,7 +27,8 @@ if(TARGET vp::safety)
   list(APPEND module_libs vp::safety)
 endif()
 
-pybind11_add_module(vertiport_python MODULE module.cc env_core.cc)
+# NO_EXTRAS: no LTO; its serial link took ~70 s here and the benchmark was not slower without it.
+pybind11_add_module(vertiport_python MODULE NO_EXTRAS module.cc env_core.cc)
 target_include_directories(vertiport_python PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(vertiport_python PRIVATE ${module_libs} nlohmann_json::nlohmann_json)
 target_compile_definitions(vertiport_python PRIVATE VP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
