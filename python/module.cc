@@ -20,6 +20,7 @@
 
 #include <cmath>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -372,7 +373,11 @@ class VectorEnvBinding {
     step_result_ = py::make_tuple(observations_, rewards_, terminated_, truncated_, done_);
   }
 
-  void Reset(std::uint64_t seed) { batch_->Reset(seed); }
+  void Reset(std::uint64_t seed) {
+    std::unique_lock<std::mutex> lock(stepping_, std::try_to_lock);
+    if (!lock.owns_lock()) throw std::runtime_error("VectorEnv.reset: stepping in another thread");
+    batch_->Reset(seed);
+  }
 
   /// Copies `actions` (if not None) into the action buffer, checks it, steps. Returns the
   /// same tuple object every call (observations, rewards, terminated, truncated, done).
@@ -391,6 +396,9 @@ class VectorEnvBinding {
         std::copy(a.data(), a.data() + static_cast<std::size_t>(n) * u * 3, actions_.mutable_data());
       }
     }
+    // The GIL is released while stepping: refuse a second thread instead of racing on the buffers.
+    std::unique_lock<std::mutex> lock(stepping_, std::try_to_lock);
+    if (!lock.owns_lock()) throw std::runtime_error("VectorEnv.step: already stepping in another thread");
     batch_->CheckActions();
     {
       py::gil_scoped_release release;
@@ -410,6 +418,7 @@ class VectorEnvBinding {
   py::array_t<std::int32_t> t_;
   std::unique_ptr<Batch> batch_;
   py::tuple step_result_;
+  std::mutex stepping_;
 };
 
 std::unique_ptr<core::Controller> MakeController(const std::string& name, const core::Model& model) {

@@ -61,6 +61,12 @@ def observation_layout(env) -> dict:
     return dict(env.layout)
 
 
+def _check_seed(seed):
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) < 2**64:
+        raise ValueError(f"seed: {seed!r} must be an integer in [0, 2^64)")
+    return int(seed)
+
+
 def _space_seed(seed, index):
     return np.random.SeedSequence([int(seed) & (2**64 - 1), index])
 
@@ -93,7 +99,7 @@ class ParallelEnv:
         self.layout = self._env.layout
         self.possible_agents = list(self._env.names)
         self.agents = []
-        self._seed = int(self.config["seed"] if seed is None else seed)
+        self._seed = _check_seed(self.config["seed"] if seed is None else seed)
         self._next_episode = 0
         low, high = _observation_bounds(self.layout, self.config)
         a_max = self.config["a_max"]
@@ -123,14 +129,17 @@ class ParallelEnv:
 
     def reset(self, seed=None, options=None):
         if seed is not None:
-            self._seed = int(seed)
+            self._seed = _check_seed(seed)
             self._next_episode = 0
             for i, a in enumerate(self.possible_agents):
                 self._obs_spaces[a].seed(_space_seed(self._seed, 2 * i))
                 self._act_spaces[a].seed(_space_seed(self._seed, 2 * i + 1))
         episode = self._next_episode
         if options and "episode" in options:
-            episode = int(options["episode"])
+            episode = options["episode"]
+            if isinstance(episode, bool) or not isinstance(episode, (int, np.integer)) or episode < 0:
+                raise ValueError(f"reset: options['episode'] = {episode!r} must be an integer >= 0")
+            episode = int(episode)
         self._env.reset(self._seed, episode)
         self._next_episode = episode + 1
         self.agents = self._env.agents()
@@ -211,8 +220,10 @@ class VectorEnv:
     def __init__(self, n, scenario=DEFAULT_SCENARIO, seed=None, max_entities=None, **overrides):
         self._model = _load(scenario, overrides)
         self.config = self._model.config
+        self._seed = _check_seed(self.config["seed"] if seed is None else seed)
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise ValueError(f"VectorEnv: n = {n!r} must be an integer >= 1")
         self.num_envs = int(n)
-        self._seed = int(self.config["seed"] if seed is None else seed)
         self._core = _vertiport.VectorEnvCore(self._model, self.num_envs, self._seed,
                                               -1 if max_entities is None else int(max_entities))
         self.layout = self._core.layout
@@ -236,7 +247,7 @@ class VectorEnv:
     def reset(self, seed=None):
         """Restarts every environment (episodes 0..n-1 of `seed`, default: the current one)."""
         if seed is not None:
-            self._seed = int(seed)
+            self._seed = _check_seed(seed)
             self.single_action_space.seed(_space_seed(self._seed, 1))
         self._core.reset(self._seed)
         return self.observations, self.agent_mask

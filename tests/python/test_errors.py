@@ -56,6 +56,18 @@ def test_actions_not_a_dict(env):
         env.step(np.zeros((6, 3)))
 
 
+def test_bad_seeds_and_episode():
+    with pytest.raises(ValueError, match="seed: -1"):
+        vertiport.ParallelEnv(PAPER, seed=-1)
+    e = vertiport.ParallelEnv(PAPER, seed=1)
+    with pytest.raises(ValueError, match="seed: 1.5"):
+        e.reset(seed=1.5)
+    with pytest.raises(ValueError, match="episode.*-3"):
+        e.reset(options={"episode": -3})
+    with pytest.raises(ValueError, match="n = 0"):
+        vertiport.VectorEnv(0, PAPER)
+
+
 def test_step_before_reset():
     e = vertiport.ParallelEnv(PAPER, seed=1)
     with pytest.raises(RuntimeError, match="reset"):
