@@ -12,3 +12,6 @@ if(TARGET vp::learning)
 endif()
 install(TARGETS vertiport RUNTIME DESTINATION bin)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/data/ DESTINATION share/vertiport/data)
+
+# The HTML viewer's script bundle (npm + esbuild), only when node and npm are found.
+add_subdirectory(web)

@@ -14,6 +14,11 @@ packages=(
   libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
+# The HTML viewer (apps/web, bundled with npm) and its browser tests: Debian's chromium; Debian's
+# nodejs and npm only when none is on the PATH (a newer Node.js already installed is kept).
+packages+=(chromium)
+command -v node >/dev/null || packages+=(nodejs)
+command -v npm >/dev/null || packages+=(npm)
 
 missing=()
 for p in "${packages[@]}"; do

@@ -2,7 +2,8 @@
 # README command 1: install, build and run the main job on the embedded default data:
 # the geometry kernel's validation, then the head-to-head evaluation of every controller on the
 # paper scenario (6 UAVs, 4 NCEs, 100 episodes, seed 1: the same episodes for every row).
-# Output goes to ${VP_OUT:-out}/; the table is ${VP_OUT:-out}/head_to_head.md.
+# Output goes to ${VP_OUT:-out}/; the table is ${VP_OUT:-out}/head_to_head.md, the browser report
+# with 3D replays of the recorded episodes ${VP_OUT:-out}/report.html.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh
@@ -27,7 +28,7 @@ fly() {  # fly <name> <controller> [run options...]
   shift 2
   echo "-- $name"
   "$bin" run --scenario data/scenarios/paper.yaml --controller "$controller" \
-    --episodes "$episodes" --seed 1 --out "$out/run_$name" "$@"
+    --episodes "$episodes" --seed 1 --out "$out/run_$name" --record "$@"
   runs+=("$out/run_$name")
 }
 fly straight straight
@@ -43,3 +44,11 @@ fly ompl_sst ompl:SST
 
 echo "== 5. the table"
 "$bin" report "${runs[@]}" --out "$out/head_to_head.md"
+
+echo "== 6. the browser report: table, figures, 3D replays of the failed episodes ($out/report.html)"
+viewer="${VP_BUILD_DIR:-build}/apps/web/viewer.js"
+if [ -f "$viewer" ]; then
+  "$bin" view "${runs[@]}" --out "$out/report.html" --title "Head to head: paper scenario, $episodes episodes, seed 1"
+else
+  echo "skipped: $viewer was not built (node and npm were not found when the build ran)"
+fi

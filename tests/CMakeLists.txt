@@ -23,3 +23,12 @@ endif()
 if(VP_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+
+# `vertiport view`: its error handling without node (always), and the browser tests (node,
+# puppeteer-core and Debian's chromium), reported SKIPPED when those are missing.
+add_test(NAME view_errors_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/view_errors_test.sh $<TARGET_FILE:vertiport> ${PROJECT_SOURCE_DIR})
+add_test(NAME viewer_browser_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/run_viewer_test.sh $<TARGET_FILE:vertiport>
+                 ${VP_WEB_NODE_MODULES} ${VP_VIEWER_JS} ${PROJECT_SOURCE_DIR})
+set_tests_properties(viewer_browser_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
