@@ -101,7 +101,7 @@ for (const s of [0.25, 0.5, 1, 2, 4, 8]) ui.speed.append(new Option(`${s}x`, Str
 const back = el('button', { id: 'step-back', text: '◀|', title: 'one step back (left arrow)' });
 const fwd = el('button', { id: 'step-fwd', text: '|▶', title: 'one step forward (right arrow)' });
 const marks = el('div', { id: 'marks' });
-const eventsBox = el('div', { class: 'panes', id: 'events' });
+const eventsBox = el('div', { class: 'event-cols', id: 'events' });
 const replayInfo = el('div', { class: 'note' });
 const legend = el('div', { class: 'legend note' }, ...[['landing', COLOURS.landing], ['takeoff', COLOURS.takeoff],
   ['NCE', COLOURS.nce], ['collision', COLOURS.collision], ['success', COLOURS.success], ['boundary exit', COLOURS.boundary],

@@ -24,17 +24,17 @@ export function statusAt(ep, i, t) {
 
 const v3 = (a) => new THREE.Vector3(a[0], a[1], a[2]);
 
-/** One episode in one canvas. */
+/** One episode: its scene and the overlay (title, status line) over its part of the canvas. */
 export class ReplayPane {
-  constructor(container, camera, ep, title) {
+  constructor(container, ep, title, index, count) {
     this.ep = ep;
-    this.camera = camera;
     this.t = -1;
-    this.renderer = new THREE.WebGLRenderer({ antialias: true });
-    this.renderer.setPixelRatio(window.devicePixelRatio || 1);
+    this.index = index;
+    this.count = count;
     this.root = document.createElement('div');
     this.root.className = 'pane';
-    this.root.append(this.renderer.domElement);
+    this.root.style.left = `${(100 * index) / count}%`;
+    this.root.style.width = `${100 / count}%`;
     const label = document.createElement('div');
     label.className = 'title';
     label.textContent = title;
@@ -167,33 +167,17 @@ export class ReplayPane {
       + Object.entries(counts).map(([k, v]) => `${v} ${k}`).join(', ');
   }
 
-  resize() {
-    const c = this.renderer.domElement;
-    const w = c.clientWidth, h = c.clientHeight;
-    if (w > 0 && h > 0 && (c.width !== Math.round(w * this.renderer.getPixelRatio()))) {
-      this.renderer.setSize(w, h, false);
-    }
-  }
-
-  render() {
-    this.resize();
-    const c = this.renderer.domElement;
-    this.camera.aspect = c.clientWidth / Math.max(1, c.clientHeight);
-    this.camera.updateProjectionMatrix();
-    this.renderer.render(this.scene, this.camera);
-  }
-
   dispose() {
     this.scene.traverse((o) => {
       o.geometry?.dispose();
       o.material?.dispose();
     });
-    this.renderer.dispose();
     this.root.remove();
   }
 }
 
-/** The timeline shared by one or two panes: play, pause, step, scrub, speed, follow. */
+/** The timeline shared by one or two panes: play, pause, step, scrub, speed, follow. One WebGL
+ *  canvas draws every pane (a viewport each), so shaders are compiled once per page. */
 export class Replay {
   constructor(ui) {
     this.ui = ui;  // {panes, slider, label, play, speed, follow, marks, events}
@@ -207,7 +191,13 @@ export class Replay {
     this.camera.position.set(4.2, -5.2, 3.6);
     this.target = new THREE.Vector3(0, 0, 1);
     this.camera.lookAt(this.target);
-    this.controls = [];
+    this.renderer = new THREE.WebGLRenderer({ antialias: false });
+    this.renderer.setPixelRatio(window.devicePixelRatio || 1);
+    this.renderer.setScissorTest(true);
+    ui.panes.append(this.renderer.domElement);
+    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
+    this.controls.target.copy(this.target);
+    this.controls.addEventListener('change', () => { this.dirty = true; });
     this.dirty = true;
     this.last = performance.now();
     this.acc = 0;
@@ -224,25 +214,10 @@ export class Replay {
 
   open(episodes, titles) {
     for (const p of this.panes) p.dispose();
-    for (const c of this.controls) c.dispose();
-    this.panes = [];
-    this.controls = [];
-    this.ui.panes.classList.toggle('two', episodes.length > 1);
-    episodes.forEach((ep, k) => {
-      const pane = new ReplayPane(this.ui.panes, this.camera, ep, titles[k]);
-      this.panes.push(pane);
-      const controls = new OrbitControls(this.camera, pane.renderer.domElement);
-      controls.target.copy(this.target);
-      controls.addEventListener('change', () => {
-        this.target.copy(controls.target);
-        for (const other of this.controls) if (other !== controls) other.target.copy(controls.target);
-        this.dirty = true;
-      });
-      this.controls.push(controls);
-    });
+    this.panes = episodes.map((ep, k) => new ReplayPane(this.ui.panes, ep, titles[k], k, episodes.length));
     this.ui.slider.max = String(this.maxT);
     this.ui.follow.replaceChildren(new Option('free camera', '-1'),
-      ...episodes[0].header.missions.map((m, i) => new Option(`follow uav${i} (${m.type})`, String(i))));
+      ...(episodes[0]?.header.missions ?? []).map((m, i) => new Option(`follow uav${i} (${m.type})`, String(i))));
     this.follow = -1;
     this.setStep(0);
   }
@@ -260,14 +235,11 @@ export class Replay {
 
   applyFollow() {
     if (this.follow < 0 || !this.panes.length) return;
-    const p = new THREE.Vector3(...this.panes[0].uavAt(this.follow, Math.min(this.t, this.panes[0].ep.records - 1)));
-    const delta = p.clone().sub(this.target);
-    this.camera.position.add(delta);
-    this.target.copy(p);
-    for (const c of this.controls) {
-      c.target.copy(p);
-      c.update();
-    }
+    const pane = this.panes[0];
+    const p = new THREE.Vector3(...pane.uavAt(this.follow, Math.min(this.t, pane.ep.records - 1)));
+    this.camera.position.add(p.clone().sub(this.controls.target));
+    this.controls.target.copy(p);
+    this.controls.update();
   }
 
   setFollow(i) {
@@ -306,6 +278,26 @@ export class Replay {
 
   render() {
     this.dirty = false;
-    for (const p of this.panes) p.render();
+    const canvas = this.renderer.domElement, w = canvas.clientWidth, h = canvas.clientHeight;
+    if (!w || !h) return;
+    if (canvas.width !== Math.round(w * this.renderer.getPixelRatio())
+        || canvas.height !== Math.round(h * this.renderer.getPixelRatio())) {
+      this.renderer.setSize(w, h, false);
+    }
+    const n = Math.max(1, this.panes.length), pw = w / n;
+    this.camera.aspect = pw / h;
+    this.camera.updateProjectionMatrix();
+    if (!this.panes.length) {
+      this.renderer.setViewport(0, 0, w, h);
+      this.renderer.setScissor(0, 0, w, h);
+      this.renderer.setClearColor(0xeef1f5);
+      this.renderer.clear();
+    }
+    this.panes.forEach((p, k) => {
+      // A 1 px gap between panes.
+      this.renderer.setViewport(k * pw, 0, pw - (k < n - 1 ? 1 : 0), h);
+      this.renderer.setScissor(k * pw, 0, pw - (k < n - 1 ? 1 : 0), h);
+      this.renderer.render(p.scene, this.camera);
+    });
   }
 }

@@ -29,12 +29,13 @@ table.h2h td[title] { cursor:help; }
 .controls .scrub input { width:100%; margin:0; }
 .controls label { color:var(--muted); }
 .tlabel { font-variant-numeric:tabular-nums; min-width:140px; }
-.panes { display:grid; gap:8px; }
-.panes.two { grid-template-columns:1fr 1fr; }
-.pane { position:relative; border:1px solid var(--line); border-radius:4px; overflow:hidden; background:#eef1f5; }
-.pane canvas { display:block; width:100%; height:440px; }
+.panes { position:relative; border:1px solid var(--line); border-radius:4px; overflow:hidden; background:#eef1f5; }
+.panes canvas { display:block; width:100%; height:440px; }
+.pane { position:absolute; top:0; bottom:0; pointer-events:none; }
 .pane .title { position:absolute; top:6px; left:8px; font-weight:600; background:rgba(255,255,255,.8); padding:1px 6px; border-radius:3px; }
 .pane .status { position:absolute; bottom:6px; left:8px; right:8px; font-size:12px; background:rgba(255,255,255,.85); padding:2px 6px; border-radius:3px; }
+.event-cols { display:grid; gap:8px; margin-top:6px; }
+.event-cols.two { grid-template-columns:1fr 1fr; }
 .marks { position:relative; height:9px; margin:1px 7px 0; }
 .marks span { position:absolute; top:0; width:3px; height:9px; cursor:pointer; }
 .events { font-size:12px; max-height:150px; overflow:auto; }
