@@ -15,14 +15,14 @@ const browser = await puppeteer.launch({
   executablePath: process.env.VP_CHROMIUM || '/usr/bin/chromium', headless: true, userDataDir: profile,
   args: ['--headless=new', '--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
     '--disable-background-networking', '--disable-component-update', '--disable-sync', '--no-first-run'],
-  defaultViewport: { width: 1280, height: 900 },
+  defaultViewport: { width: 1500, height: 960 },
 });
 try {
   const page = await browser.newPage();
   await page.goto(pathToFileURL(path.resolve(pagePath)).href);
   await page.waitForSelector('body[data-ready="1"]');
   fs.mkdirSync(outDir, { recursive: true });
-  await page.screenshot({ path: path.join(outDir, 'view_report.png'), clip: { x: 0, y: 0, width: 1280, height: 700 } });
+  await page.screenshot({ path: path.join(outDir, 'view_report.png'), clip: { x: 0, y: 0, width: 1500, height: 960 } });
   const link = await page.$(process.env.VP_SHOT_LINK || '#failure-list a');
   if (link) await link.click();
   const t = Number(process.env.VP_SHOT_STEP || -1);

@@ -49,7 +49,7 @@ const main = el('main');
 document.body.append(header, main);
 
 // Head-to-head table.
-main.append(el('section', { id: 'table' }, el('h2', { text: 'Head to head' }), buildTable(data),
+main.append(el('section', { id: 'table' }, el('h2', { text: 'Head to head' }), el('div', { class: 'scroll' }, buildTable(data)),
   el('div', { class: 'note', text: 'Rates are fractions of UAV missions; hover a cell for counts and the 95 % Wilson '
     + 'interval. Arrival time over successful missions only. The paper rows are for reference.' })));
 

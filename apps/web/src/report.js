@@ -19,7 +19,12 @@ const el = (tag, attrs = {}, ...children) => {
 /** "potential" or "potential + ipopt": the row label of a run. */
 export function runLabel(run) {
   const s = run.summary;
-  return s.safety && s.safety !== 'none' ? `${s.controller} + ${s.safety}` : s.controller;
+  // A learned controller's name carries its policy path ("dream:data/policies/dream.pt"): the
+  // label keeps the kind and the file's base name when it differs from the kind.
+  let name = s.controller;
+  const m = /^([a-z]+):(.*\/)?([^/]+?)(\.pt)?$/.exec(name);
+  if (m && m[2]) name = m[3] === m[1] ? m[1] : `${m[1]}:${m[3]}`;
+  return s.safety && s.safety !== 'none' ? `${name} + ${s.safety}` : name;
 }
 
 const pct = (x) => (100 * x).toFixed(1);

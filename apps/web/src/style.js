@@ -12,6 +12,7 @@ header nav a { color:#c9d4ff; margin-right:14px; text-decoration:none; }
 main { padding:12px 20px 40px; max-width:1500px; margin:0 auto; }
 section { background:var(--card); border:1px solid var(--line); border-radius:6px; padding:12px 16px; margin:12px 0; }
 h2 { font-size:16px; margin:0 0 8px; }
+.scroll { overflow-x:auto; }
 .note { color:var(--muted); font-size:12px; }
 table.h2h { border-collapse:collapse; font-variant-numeric:tabular-nums; width:100%; }
 table.h2h th, table.h2h td { border-bottom:1px solid var(--line); padding:3px 6px; text-align:right; white-space:nowrap; }
