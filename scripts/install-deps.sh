@@ -15,6 +15,11 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   pybind11-dev python3-dev python3-numpy python3-pytest python3-torch
 )
+# The HTML viewer (apps/web, bundled with npm) and its browser tests: Debian's chromium; Debian's
+# nodejs and npm only when none is on the PATH (a newer Node.js already installed is kept).
+packages+=(chromium)
+command -v node >/dev/null || packages+=(nodejs)
+command -v npm >/dev/null || packages+=(npm)
 
 missing=()
 for p in "${packages[@]}"; do

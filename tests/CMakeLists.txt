@@ -39,3 +39,12 @@ if(VP_BUILD_PYTHON AND Python_EXECUTABLE)
       SKIP_REGULAR_EXPRESSION "vertiport Python module not built")
   endforeach()
 endif()
+
+# `vertiport view`: its error handling without node (always), and the browser tests (node,
+# puppeteer-core and Debian's chromium), reported SKIPPED when those are missing.
+add_test(NAME view_errors_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/view_errors_test.sh $<TARGET_FILE:vertiport> ${PROJECT_SOURCE_DIR})
+add_test(NAME viewer_browser_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/run_viewer_test.sh $<TARGET_FILE:vertiport>
+                 ${VP_WEB_NODE_MODULES} ${VP_VIEWER_JS} ${PROJECT_SOURCE_DIR})
+set_tests_properties(viewer_browser_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
