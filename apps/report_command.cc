@@ -36,29 +36,30 @@ std::string Pct(const nlohmann::json& rate) {
 
 std::string Table(const std::vector<std::string>& dirs) {
   std::ostringstream out;
-  out << "| controller | safety | missions | success % [95 % CI] | collision % | uav-uav | "
+  out << "| controller | safety | information | missions | success % [95 % CI] | collision % | uav-uav | "
          "uav-structure | uav-nce | timeout % | arrival s (mean ± std) | median | p5-p95 | "
-         "wall s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+         "wall s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   char buf[512];
   for (const std::string& dir : dirs) {
     const nlohmann::json j = ReadSummary(dir);
     const auto& r = j["rates"];
     const auto& a = j["arrival_time_s"];
     std::snprintf(buf, sizeof(buf),
-                  "| %s | %s | %lld | %s | %s | %.1f | %.1f | %.1f | %.1f | %.1f ± %.1f | %.1f | "
+                  "| %lld | %s | %s | %.1f | %.1f | %.1f | %.1f | %.1f ± %.1f | %.1f | "
                   "%.1f-%.1f | %.1f |\n",
-                  j["controller"].get<std::string>().c_str(), j["safety"].get<std::string>().c_str(),
                   (long long)j["uav_missions"].get<std::int64_t>(), Pct(r["success"]).c_str(),
                   Pct(r["collision"]).c_str(), 100.0 * r["uav_uav"]["rate"].get<double>(),
                   100.0 * r["uav_structure"]["rate"].get<double>(),
                   100.0 * r["uav_nce"]["rate"].get<double>(), 100.0 * r["timeout"]["rate"].get<double>(),
                   a["mean"].get<double>(), a["std"].get<double>(), a["median"].get<double>(),
                   a["p5"].get<double>(), a["p95"].get<double>(), j["wall_time_s"].get<double>());
-    out << buf;
+    // Names and the information text can be long: outside the fixed-size buffer.
+    out << "| " << j["controller"].get<std::string>() << " | " << j["safety"].get<std::string>()
+        << " | " << j.value("information", std::string()) << " " << buf;
   }
-  out << "| *paper: NNO* | none | 600 | 79.5 | 20.5 | | | | | 12.3 ± 1.2 | 12.3 | | |\n"
-         "| *paper: DREAM* | none | 600 | 91.5 | 8.5 | | | | | 11.8 ± 1.1 | 11.8 | | |\n"
-         "| *paper: DREAM* | QP | 600 | 98.0 | 2.0 | | | | | 15.2 ± 1.5 | 15.2 | | |\n";
+  out << "| *paper: NNO* | none | local sensing | 600 | 79.5 | 20.5 | | | | | 12.3 ± 1.2 | 12.3 | | |\n"
+         "| *paper: DREAM* | none | local sensing | 600 | 91.5 | 8.5 | | | | | 11.8 ± 1.1 | 11.8 | | |\n"
+         "| *paper: DREAM* | QP | local sensing | 600 | 98.0 | 2.0 | | | | | 15.2 ± 1.5 | 15.2 | | |\n";
   return out.str();
 }
 

@@ -9,6 +9,7 @@
 #include "core/runner.h"
 #include "core/trajectory_recorder.h"
 #include "planners/safety/safety_layer.h"
+#include "planners/safety/safety_spec.h"
 
 #include <nlohmann/json.hpp>
 #include <unistd.h>
@@ -18,6 +19,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 namespace vp::apps {
 namespace {
@@ -26,7 +28,6 @@ struct RunArgs {
   std::string scenario;
   std::string controller;
   std::string safety = "none";
-  std::string safety_fallback = "nominal";
   std::int64_t episodes = 100;
   std::uint64_t seed = 0;
   bool seed_given = false;
@@ -89,11 +90,10 @@ int Run(const RunArgs& args) {
     throw io::ConfigError("--episodes: value " + std::to_string(args.episodes) + " must be > 0");
   }
   const core::Model model = core::Model::Load(args.scenario);
+  const std::optional<safety::SafetyConfig> safety_config = safety::ParseSafetySpec(args.safety);
   std::unique_ptr<core::Controller> controller = MakeController(args.controller, model);
-  if (args.safety == "ipopt") {
-    safety::SafetyConfig safety_config;
-    safety_config.fallback = safety::ParseFallbackMode(args.safety_fallback);
-    controller = std::make_unique<safety::SafetyLayer>(std::move(controller), safety_config);
+  if (safety_config) {
+    controller = std::make_unique<safety::SafetyLayer>(std::move(controller), *safety_config);
   }
   io::EnsureWritableDirectory(args.out);
 
@@ -116,6 +116,8 @@ int Run(const RunArgs& args) {
   nlohmann::json j;
   j["controller"] = controller->name();
   j["safety"] = args.safety;
+  j["safety_params"] = safety_config ? safety::SafetyParamsJson(*safety_config) : nlohmann::json();
+  j["information"] = controller->Information(model);
   j["scenario"] = model.config().name;
   j["scenario_file"] = args.scenario;
   j["seed"] = options.seed;
@@ -149,13 +151,7 @@ void RegisterRun(CLI::App* root, CommandList* commands) {
   app->add_option("--scenario", args->scenario, "scenario file")->required();
   app->add_option("--controller", args->controller,
                   "straight | potential | ompl:<RRT|SST|KPIECE1|EST|PDST>")->required();
-  app->add_option("--safety", args->safety, "safety layer")
-      ->check(CLI::IsMember({"none", "ipopt"}))
-      ->capture_default_str();
-  app->add_option("--safety-fallback", args->safety_fallback,
-                  "with --safety ipopt: action when no safe one is found")
-      ->check(CLI::IsMember({"nominal", "brake"}))
-      ->capture_default_str();
+  app->add_option("--safety", args->safety, safety::SafetyParamsHelp())->capture_default_str();
   app->add_option("--episodes", args->episodes, "number of episodes")->capture_default_str();
   app->add_option("--seed", args->seed, "episode seed (default: the scenario's)")
       ->each([args](const std::string&) { args->seed_given = true; });

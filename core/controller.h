@@ -43,6 +43,14 @@ class Controller {
 
   /// Adds the controller's own figures (planning times, solver counts, ...) to summary.json.
   virtual void WriteStats(nlohmann::json* stats) const {}
+
+  /// Surface distance within which this controller perceives other entities, m (infinity:
+  /// the whole airspace). A wrapper such as the safety layer sees no farther by default.
+  /// Default: the scenario's `sensing_range`; learned policies return their own.
+  virtual double SensingRange(const Model& model) const { return model.config().sensing_range; }
+
+  /// What the controller knows, for reports: e.g. "local sensing 1.5 m", "full state".
+  virtual std::string Information(const Model& model) const { return "full state"; }
 };
 
 }  // namespace vp::core

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <sstream>
 
 namespace vp::learning {
 namespace {
@@ -19,6 +20,12 @@ class LearnedController : public core::Controller {
   }
 
   std::string name() const override { return name_; }
+  double SensingRange(const core::Model&) const override { return options_.sensing_range; }
+  std::string Information(const core::Model&) const override {
+    std::ostringstream s;
+    s << "local sensing " << options_.sensing_range << " m";
+    return s.str();
+  }
 
   void Act(const core::Model& model, const core::EpisodeState& state, const core::Observation*,
            std::vector<core::Vec3>* actions) override {

@@ -37,6 +37,9 @@ class OmplController : public core::Controller {
   OmplController(const core::Model& model, std::string name, const OmplConfig& config);
 
   std::string name() const override { return name_; }
+  std::string Information(const core::Model&) const override {
+    return "full state + other UAVs' plans";
+  }
   void BeginEpisode(const core::Model& model, const core::EpisodeState& state) override;
   void Act(const core::Model& model, const core::EpisodeState& state, const core::Observation* observation,
            std::vector<core::Vec3>* actions) override;

@@ -28,6 +28,7 @@ class StraightController : public core::Controller {
  public:
   explicit StraightController(TrackingGains gains = {}) : gains_(gains) {}
   std::string name() const override { return "straight"; }
+  std::string Information(const core::Model&) const override { return "own state only"; }
   void Act(const core::Model& model, const core::EpisodeState& state,
            const core::Observation* observation, std::vector<core::Vec3>* actions) override;
 

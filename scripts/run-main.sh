@@ -30,13 +30,24 @@ fly() {  # fly <name> <controller> [run options...]
     --episodes "$episodes" --seed 1 --out "$out/run_$name" "$@"
   runs+=("$out/run_$name")
 }
+# Safety modes, each row on the same episodes; the layer senses what the wrapped controller
+# senses (the policies' 1.5 m, the scenario's 3 m for the classical controllers):
+#   ipopt                    the paper's projection, next-position constraint alone (b = 0)
+#   ipopt,braking_decel=0.5  the projection with room to brake at 0.5 m/s^2 before contact
+#   cbf                      discrete-time CBF on the braking-aware barrier
+safety_modes=(ipopt ipopt,braking_decel=0.5 cbf)
+fly_with_modes() {  # fly_with_modes <name> <controller>
+  fly "$1" "$2"
+  local mode
+  for mode in "${safety_modes[@]}"; do
+    fly "$1_safety_${mode//[,=.]/_}" "$2" --safety "$mode"
+  done
+}
 fly straight straight
-fly potential potential
-fly potential_safety potential --safety ipopt
+fly_with_modes potential potential
 for policy in dream nno; do
   if [ -f "data/policies/$policy.pt" ]; then
-    fly "$policy" "$policy:data/policies/$policy.pt"
-    fly "${policy}_safety" "$policy:data/policies/$policy.pt" --safety ipopt
+    fly_with_modes "$policy" "$policy:data/policies/$policy.pt"
   fi
 done
 fly ompl_sst ompl:SST

@@ -2,10 +2,16 @@
 # folder. Benchmarks (Google Benchmark, Release builds) live in bench/.
 include(GoogleTest)
 
+# Tests that also fly a learned policy; left out when learning/ is not built.
+set(vp_tests_with_learning closed_loop_test)
+
 function(vp_add_test_folder folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cc)
   foreach(source ${sources})
     get_filename_component(name ${source} NAME_WE)
+    if(name IN_LIST vp_tests_with_learning AND NOT TARGET vp::learning)
+      continue()
+    endif()
     vp_add_test(${name} SOURCES ${source} LIBS ${ARGN})
   endforeach()
 endfunction()
@@ -15,6 +21,9 @@ vp_add_test_folder(core vp::core vp::planners)
 vp_add_test_folder(planners vp::core vp::planners)
 if(TARGET vp::safety)
   vp_add_test_folder(safety vp::core vp::planners vp::safety)
+  if(TARGET vp::learning)
+    target_link_libraries(closed_loop_test PRIVATE vp::learning)
+  endif()
 endif()
 if(TARGET vp::learning)
   vp_add_test_folder(learning vp::core vp::planners vp::learning)

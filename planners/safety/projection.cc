@@ -304,6 +304,23 @@ bool ProvablyInfeasiblePair(const ProjectionProblem& problem) {
   return false;
 }
 
+double SensedDistance(const core::Model& model, const core::EpisodeState& state, const Vec3& p,
+                      core::CollisionKind kind, int index) {
+  const core::ScenarioConfig& cfg = model.config();
+  switch (kind) {
+    case core::CollisionKind::kUav:
+      return (state.uavs[index].p - p).norm() - 2.0 * cfg.uav_radius;
+    case core::CollisionKind::kNce:
+      return (state.nces[index].p - p).norm() - cfg.uav_radius - cfg.nce_radius;
+    case core::CollisionKind::kStructure:
+      return geometry::PointCylinderSignedDistance(p, model.structure().components()[index].shape) -
+             cfg.uav_radius;
+    case core::CollisionKind::kNone:
+      break;
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
 NominalCheck BuildProblem(const core::Model& model, const core::EpisodeState& state, int uav,
                           const Vec3& nominal, const ProblemOptions& options,
                           ProjectionProblem* problem) {
@@ -342,6 +359,17 @@ NominalCheck BuildProblem(const core::Model& model, const core::EpisodeState& st
   // Scratch kept per thread: this runs for every UAV step, allocation-free once warm.
   thread_local std::vector<Candidate> candidates;
   candidates.clear();
+  const double range = options.sensing_range;
+  auto visible = [&](core::CollisionKind kind, int j) {
+    return range == std::numeric_limits<double>::infinity() ||
+           SensedDistance(model, state, self.p, kind, j) <= range;
+  };
+  const double decay = 1.0 - options.cbf_gamma;  // 0 in projection mode
+  // CBF: the barrier now, h(x_t) = D(p) - T - B(s_t), raises the threshold by decay * h.
+  auto barrier_now = [&](double distance_now, const Vec3& normal_now, const Vec3& velocity,
+                         double threshold) {
+    return distance_now - threshold - braking(-normal_now.dot(self.v - velocity));
+  };
   // `d0`, `da`: distance at y0 and at y(a); k.normal and k.velocity set by the caller.
   auto consider = [&](CollisionConstraint k, double d0, double da) {
     const double s0 = -k.normal.dot(self.v - k.velocity);
@@ -364,31 +392,35 @@ NominalCheck BuildProblem(const core::Model& model, const core::EpisodeState& st
     }
   };
 
+  // Spheres (other UAVs, NCEs): next centre predicted at constant velocity.
+  auto consider_sphere = [&](core::CollisionKind kind, int j, const Vec3& p_other,
+                             const Vec3& v_other, double threshold) {
+    if (!visible(kind, j)) return;
+    CollisionConstraint k;
+    k.entity = kind;
+    k.index = j;
+    k.center = p_other + cfg.dt * v_other;
+    k.velocity = v_other;
+    k.threshold = threshold + options.margin;
+    k.normal = (y0 - k.center).normalized();
+    if (decay > 0.0) {
+      const Vec3 offset = self.p - p_other;
+      k.threshold += decay * barrier_now(offset.norm(), offset.normalized(), v_other, k.threshold);
+    }
+    consider(k, (y0 - k.center).norm(), (ya - k.center).norm());
+  };
   for (int j = 0; j < static_cast<int>(state.uavs.size()); ++j) {
     const core::UavState& o = state.uavs[j];
     if (j == uav || !o.active()) continue;
-    CollisionConstraint k;
-    k.entity = core::CollisionKind::kUav;
-    k.index = j;
-    k.center = o.p + cfg.dt * o.v;  // constant-velocity prediction
-    k.velocity = o.v;
-    k.threshold = model.uav_uav_threshold() + options.margin;
-    k.normal = (y0 - k.center).normalized();
-    consider(k, (y0 - k.center).norm(), (ya - k.center).norm());
+    consider_sphere(core::CollisionKind::kUav, j, o.p, o.v, model.uav_uav_threshold());
   }
   for (int j = 0; j < static_cast<int>(state.nces.size()); ++j) {
     const core::NceState& o = state.nces[j];
-    CollisionConstraint k;
-    k.entity = core::CollisionKind::kNce;
-    k.index = j;
-    k.center = o.p + cfg.dt * o.v;
-    k.velocity = o.v;
-    k.threshold = model.uav_nce_threshold() + options.margin;
-    k.normal = (y0 - k.center).normalized();
-    consider(k, (y0 - k.center).norm(), (ya - k.center).norm());
+    consider_sphere(core::CollisionKind::kNce, j, o.p, o.v, model.uav_nce_threshold());
   }
   const auto& components = model.structure().components();
   for (int j = 0; j < static_cast<int>(components.size()); ++j) {
+    if (!visible(core::CollisionKind::kStructure, j)) continue;
     CollisionConstraint k;
     k.entity = core::CollisionKind::kStructure;
     k.index = j;
@@ -396,6 +428,10 @@ NominalCheck BuildProblem(const core::Model& model, const core::EpisodeState& st
     k.threshold = model.structure_threshold() + options.margin;
     const CylinderDistance at_y0 = CylinderDistanceDerivatives(y0, *k.cylinder);
     k.normal = at_y0.gradient;
+    if (decay > 0.0) {
+      const CylinderDistance now = CylinderDistanceDerivatives(self.p, *k.cylinder);
+      k.threshold += decay * barrier_now(now.distance, now.gradient, Vec3::Zero(), k.threshold);
+    }
     consider(k, at_y0.distance, geometry::PointCylinderSignedDistance(ya, *k.cylinder));
   }
 
@@ -410,7 +446,7 @@ NominalCheck BuildProblem(const core::Model& model, const core::EpisodeState& st
 }
 
 bool ActionIsSafe(const core::Model& model, const core::EpisodeState& state, int uav,
-                  const Vec3& action) {
+                  const Vec3& action, double sensing_range) {
   const core::ScenarioConfig& cfg = model.config();
   const core::UavState& self = state.uavs[uav];
   if (!Finite(action)) return false;
@@ -418,15 +454,31 @@ bool ActionIsSafe(const core::Model& model, const core::EpisodeState& state, int
   if (!((self.v + cfg.dt * action).norm() <= cfg.v_max * (1.0 + kLimitTolerance))) return false;
   // The simulator's own step, not the solver's model of it.
   const Vec3 y = core::IntegrateUav(cfg, self.p, self.v, action).p_next;
+  auto sensed = [&](core::CollisionKind kind, int j) {
+    return SensedDistance(model, state, self.p, kind, j) <= sensing_range;
+  };
   for (int j = 0; j < static_cast<int>(state.uavs.size()); ++j) {
     const core::UavState& o = state.uavs[j];
-    if (j == uav || !o.active()) continue;
+    if (j == uav || !o.active() || !sensed(core::CollisionKind::kUav, j)) continue;
     if (!((y - (o.p + cfg.dt * o.v)).norm() > model.uav_uav_threshold())) return false;
   }
-  for (const core::NceState& o : state.nces) {
+  for (int j = 0; j < static_cast<int>(state.nces.size()); ++j) {
+    const core::NceState& o = state.nces[j];
+    if (!sensed(core::CollisionKind::kNce, j)) continue;
     if (!((y - (o.p + cfg.dt * o.v)).norm() > model.uav_nce_threshold())) return false;
   }
-  return model.structure().PointDistance(y).signed_distance > model.structure_threshold();
+  if (sensing_range == std::numeric_limits<double>::infinity()) {
+    return model.structure().PointDistance(y).signed_distance > model.structure_threshold();
+  }
+  const auto& components = model.structure().components();
+  for (int j = 0; j < static_cast<int>(components.size()); ++j) {
+    if (!sensed(core::CollisionKind::kStructure, j)) continue;
+    if (!(geometry::PointCylinderSignedDistance(y, components[j].shape) >
+          model.structure_threshold())) {
+      return false;
+    }
+  }
+  return true;
 }
 
 }  // namespace vp::safety

@@ -18,6 +18,17 @@
 /// UAVs are assumed not to brake (assuming that they do measured worse: a UAV in fallback
 /// does not).
 ///
+/// Control-barrier-function mode (cbf_gamma < 1): with the barrier h = D - T - B (B the braking
+/// term at the current velocity, 0 when b = 0), the discrete-time CBF condition
+///   h(x_{t+1}) >= (1 - gamma) h(x_t)
+/// replaces h(x_{t+1}) >= 0. h(x_t) is a constant of the step, so the condition is the same
+/// constraint with T_k raised by (1 - gamma) h_k(x_t): every solver path below applies as it
+/// is. gamma = 1 is the projection above.
+///
+/// Only entities within `sensing_range` (surface distance from the UAV's current position, the
+/// observation's measure) are constrained or re-checked: the layer knows what the controller
+/// it wraps can sense, no more.
+///
 /// Every constraint is written as g(ã) >= 0 and scaled to acceleration units (m/s^2), so that
 /// all gradients are O(1). This header holds the model, its exact first and second
 /// derivatives, the analytic parts (is the nominal command safe? provably infeasible? a
@@ -30,6 +41,7 @@
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace vp::safety {
@@ -107,13 +119,23 @@ struct ProblemOptions {
   double margin = 0.01;         ///< m added to every threshold (covers prediction error)
   /// b, m/s^2: > 0 adds the braking distance of the closing speed to every threshold;
   /// 0 is the paper's next-position constraint alone.
-  double braking_decel = 0.5;
+  double braking_decel = 0.0;
   /// m: an entity is constrained if some admissible command could bring its slack (distance
   /// minus threshold) below this; entities farther away cannot become active this step.
   double nearby_slack = 0.02;
   int max_constraints = 6;      ///< at most this many collision constraints, smallest slack first
   double limit_shrink = 1e-6;   ///< relative: the solver's limits are a_max (1 - shrink) etc.
+  /// Entities whose surface distance from the UAV exceeds this are unknown to the layer, m
+  /// (infinity: every entity of the airspace).
+  double sensing_range = std::numeric_limits<double>::infinity();
+  /// gamma of the CBF condition, (0, 1]; 1: the plain next-step constraint (projection mode).
+  double cbf_gamma = 1.0;
 };
+
+/// Surface distance from the centre `p` of a UAV to entity `k` of `state` (as observed), m:
+/// the measure `sensing_range` applies to.
+double SensedDistance(const core::Model& model, const core::EpisodeState& state, const Vec3& p,
+                      core::CollisionKind kind, int index);
 
 /// What the analytic check of the nominal action found.
 struct NominalCheck {
@@ -155,9 +177,11 @@ bool CertifiedProjection(const ProjectionProblem& problem, int max_collision_row
 bool ProvablyInfeasiblePair(const ProjectionProblem& problem);
 
 /// Independent re-check of an action before it is applied: the simulator's own integrator gives
-/// the next position, every UAV, NCE and component is checked with the plain collision
-/// thresholds (no margin, strict), and |ã|, |v + dt ã| against a_max, v_max (1e-9 relative).
+/// the next position, every UAV, NCE and component within `sensing_range` is checked with the
+/// plain collision thresholds (no margin, strict), and |ã|, |v + dt ã| against a_max, v_max
+/// (1e-9 relative).
 bool ActionIsSafe(const core::Model& model, const core::EpisodeState& state, int uav,
-                  const Vec3& action);
+                  const Vec3& action,
+                  double sensing_range = std::numeric_limits<double>::infinity());
 
 }  // namespace vp::safety

@@ -1,12 +1,15 @@
 #include "planners/safety/safety_layer.h"
 
 #include "core/io/config_reader.h"
+#include "planners/safety/safety_spec.h"
 
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
+#include <sstream>
 
 namespace vp::safety {
 namespace {
@@ -73,37 +76,8 @@ const char* ToString(ProjectionPath path) {
   return "?";
 }
 
-void SafetyConfig::Validate() const {
-  using io::Bound;
-  io::CheckNumber(problem.margin, Bound::kNonNegative, "safety.margin");
-  io::CheckNumber(problem.nearby_slack, Bound::kNonNegative, "safety.nearby_slack");
-  io::CheckNumber(problem.braking_decel, Bound::kNonNegative, "safety.braking_decel");
-  if (problem.max_constraints < 1 || problem.max_constraints > 64) {
-    throw io::ConfigError("safety.max_constraints: value " +
-                          std::to_string(problem.max_constraints) + " must be in [1, 64]");
-  }
-  io::CheckNumber(problem.limit_shrink, Bound::kNonNegative, "safety.limit_shrink");
-  if (problem.limit_shrink >= 0.01) {
-    throw io::ConfigError("safety.limit_shrink: value " + std::to_string(problem.limit_shrink) +
-                          " must be < 0.01");
-  }
-  if (analytic_collision_rows < 1 || analytic_collision_rows > 3) {
-    throw io::ConfigError("safety.analytic_collision_rows: value " +
-                          std::to_string(analytic_collision_rows) + " must be in [1, 3]");
-  }
-  io::CheckNumber(ipopt.time_budget_ms, Bound::kPositive, "safety.time_budget_ms");
-  if (ipopt.max_iterations < 1) {
-    throw io::ConfigError("safety.max_iterations: value " + std::to_string(ipopt.max_iterations) +
-                          " must be >= 1");
-  }
-  io::CheckNumber(ipopt.tolerance, Bound::kPositive, "safety.tolerance");
-  io::CheckNumber(ipopt.constraint_tolerance, Bound::kPositive, "safety.constraint_tolerance");
-  io::CheckNumber(ipopt.mu_init, Bound::kPositive, "safety.mu_init");
-  io::CheckNumber(ipopt.bound_push, Bound::kPositive, "safety.bound_push");
-  if (ipopt.mu_strategy != "monotone" && ipopt.mu_strategy != "adaptive") {
-    throw io::ConfigError("safety.mu_strategy: value '" + ipopt.mu_strategy +
-                          "' is not one of monotone, adaptive");
-  }
+const char* ToString(SafetyMode mode) {
+  return mode == SafetyMode::kProjection ? "ipopt" : "cbf";
 }
 
 void SafetyStats::WriteJson(nlohmann::json* out) const {
@@ -132,7 +106,21 @@ void SafetyStats::WriteJson(nlohmann::json* out) const {
 
 SafetyLayer::SafetyLayer(std::unique_ptr<core::Controller> inner, SafetyConfig config)
     : inner_(std::move(inner)), config_(std::move(config)) {
-  config_.Validate();
+  ValidateSafetyConfig(config_);
+}
+
+void SafetyConfig::Validate() const { ValidateSafetyConfig(*this); }
+
+std::string SafetyLayer::Information(const core::Model& model) const {
+  const double range = LayerSensingRange(model);
+  std::ostringstream s;
+  s << inner_->Information(model) << "; layer: ";
+  if (range == std::numeric_limits<double>::infinity()) {
+    s << "full state";
+  } else {
+    s << "sensing " << range << " m";
+  }
+  return s.str();
 }
 
 void SafetyLayer::BeginEpisode(const core::Model& model, const core::EpisodeState& state) {
@@ -175,7 +163,9 @@ ProjectionOutcome SafetyLayer::ProjectUncounted(const core::Model& model,
     out.path = ProjectionPath::kNonFinite;
     return out;
   }
-  const NominalCheck check = BuildProblem(model, state, uav, nominal, config_.problem, &problem_);
+  ProblemOptions options = config_.problem;
+  options.sensing_range = LayerSensingRange(model);
+  const NominalCheck check = BuildProblem(model, state, uav, nominal, options, &problem_);
   if (check.safe) return out;
 
   auto take_fallback = [&]() {
@@ -194,7 +184,7 @@ ProjectionOutcome SafetyLayer::ProjectUncounted(const core::Model& model,
   if (config_.analytic_projection) {
     Vec3 x;
     if (CertifiedProjection(problem_, config_.analytic_collision_rows, &x, &start) &&
-        ActionIsSafe(model, state, uav, x)) {
+        ActionIsSafe(model, state, uav, x, options.sensing_range)) {
       out.path = ProjectionPath::kAnalytic;
       out.action = x;
       return out;
@@ -221,7 +211,7 @@ ProjectionOutcome SafetyLayer::ProjectUncounted(const core::Model& model,
   const bool converged =
       r.outcome == SolverOutcome::kSolved || r.outcome == SolverOutcome::kAcceptable;
   if (converged && r.has_point) {
-    if (ActionIsSafe(model, state, uav, r.action)) {
+    if (ActionIsSafe(model, state, uav, r.action, options.sensing_range)) {
       out.action = r.action;
       last_solution_[uav] = r.action;
       has_last_solution_[uav] = 1;
@@ -259,12 +249,8 @@ void SafetyLayer::Count(const ProjectionOutcome& out, const Vec3& nominal) {
 void SafetyLayer::WriteStats(nlohmann::json* stats) const {
   inner_->WriteStats(stats);
   nlohmann::json j;
-  j["layer"] = "ipopt";
-  j["fallback"] = ToString(config_.fallback);
-  j["time_budget_ms"] = config_.ipopt.time_budget_ms;
-  j["analytic_projection"] = config_.analytic_projection;
-  j["analytic_collision_rows"] = config_.analytic_collision_rows;
-  j["braking_decel"] = config_.problem.braking_decel;
+  j["layer"] = ToString(config_.mode);
+  j["params"] = SafetyParamsJson(config_);
   stats_.WriteJson(&j);
   (*stats)["safety_stats"] = j;
 }

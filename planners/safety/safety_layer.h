@@ -26,6 +26,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,8 +41,21 @@ const char* ToString(FallbackMode mode);
 /// "nominal" or "brake"; throws io::ConfigError naming the value otherwise.
 FallbackMode ParseFallbackMode(const std::string& name);
 
-/// Every setting of the layer, with the defaults used for the paper scenario.
+/// Which constraint the layer enforces on the next state.
+enum class SafetyMode : std::uint8_t {
+  kProjection,  ///< "ipopt": the paper's projection, h(x_{t+1}) >= 0 (problem.cbf_gamma = 1)
+  kCbf,         ///< "cbf": discrete-time CBF, h(x_{t+1}) >= (1 - gamma) h(x_t)
+};
+const char* ToString(SafetyMode mode);
+
+/// Every setting of the layer, with the defaults used for the paper scenario. The settable
+/// fields, their units and bounds are declared once in safety_spec.cc.
 struct SafetyConfig {
+  SafetyMode mode = SafetyMode::kProjection;
+  /// Surface distance within which the layer knows other entities, m; empty: what the wrapped
+  /// controller senses (Controller::SensingRange), infinity: the whole airspace. Overrides
+  /// problem.sensing_range, which the layer sets per step.
+  std::optional<double> sensing_range;
   ProblemOptions problem;   ///< margins and which entities are constrained
   IpoptOptions ipopt;       ///< solver settings and the 20 ms per-solve budget
   FallbackMode fallback = FallbackMode::kNominal;
@@ -105,6 +119,16 @@ class SafetyLayer : public core::Controller {
 
   std::string name() const override { return inner_->name(); }
   bool needs_observation() const override { return inner_->needs_observation(); }
+  double SensingRange(const core::Model& model) const override {
+    return inner_->SensingRange(model);
+  }
+  /// The inner controller's, plus what the layer itself reads.
+  std::string Information(const core::Model& model) const override;
+  /// The sensing range the layer uses with `model`, m.
+  double LayerSensingRange(const core::Model& model) const {
+    return config_.sensing_range ? *config_.sensing_range : inner_->SensingRange(model);
+  }
+  const SafetyConfig& config() const { return config_; }
   void BeginEpisode(const core::Model& model, const core::EpisodeState& state) override;
   void Act(const core::Model& model, const core::EpisodeState& state,
            const core::Observation* observation, std::vector<Vec3>* actions) override;

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <limits>
 #include <thread>
 
 namespace vp::safety {
@@ -36,10 +37,12 @@ class FixedController : public core::Controller {
   bool observation_;
 };
 
-// Defaults, except a wall-clock budget no loaded test machine hits: a budget that fires makes
-// the outcome depend on timing (the time-limit test sets its own).
+// The braking layer (these tests were written for it), with a wall-clock budget no loaded test
+// machine hits: a budget that fires makes the outcome depend on timing (the time-limit test
+// sets its own).
 SafetyConfig TestConfig() {
   SafetyConfig config;
+  config.problem.braking_decel = 0.5;
   config.ipopt.time_budget_ms = 1e4;
   return config;
 }
@@ -356,7 +359,7 @@ TEST_F(SafetyLayerTest, StatsHaveTheSummaryKeys) {
   EXPECT_EQ(stats["inner"], 1);  // the inner controller's own figures stay
   const nlohmann::json& j = stats["safety_stats"];
   for (const char* key : {"uav_steps", "solver_calls", "projected_fraction", "infeasible",
-                          "fallbacks", "solver_status", "latency_ms", "paths", "fallback"}) {
+                          "fallbacks", "solver_status", "latency_ms", "paths", "params"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   for (const char* key : {"p50", "p99", "max"}) EXPECT_TRUE(j["latency_ms"].contains(key));
@@ -365,7 +368,9 @@ TEST_F(SafetyLayerTest, StatsHaveTheSummaryKeys) {
   }
   EXPECT_EQ(j["uav_steps"], 2);
   EXPECT_DOUBLE_EQ(j["projected_fraction"].get<double>(), 0.5);
-  EXPECT_EQ(j["fallback"], "nominal");
+  EXPECT_EQ(j["params"]["fallback"], "nominal");
+  EXPECT_EQ(j["params"]["braking_decel"], 0.5);
+  EXPECT_EQ(j["params"]["sensing_range"], "controller");
 }
 
 // MUMPS is not thread-safe: each thread must get its own Ipopt objects, and results must not
@@ -398,6 +403,64 @@ TEST_F(SafetyLayerTest, ThreadsSolveIndependently) {
     EXPECT_LT((first[k] - alone[k]).norm(), 1e-9) << k;
     EXPECT_LT((second[k] - alone[k]).norm(), 1e-9) << k;
   }
+}
+
+// Two UAVs closing head-on at 2 m/s, 1 m apart (0.8 m of surface distance): the braking layer
+// must act on UAV 0 if it knows UAV 1, and leave it alone if UAV 1 is beyond its sensing range.
+TEST_F(SafetyLayerTest, ThreatsBeyondTheSensingRangeAreNotSeen) {
+  core::EpisodeState s = core::testing::QuietState(model_);
+  s.uavs[0].p = Vec3(0.0, 3.0, 3.0);
+  s.uavs[0].v = Vec3(1.0, 0.0, 0.0);
+  s.uavs[1].p = Vec3(1.0, 3.0, 3.0);
+  s.uavs[1].v = Vec3(-1.0, 0.0, 0.0);
+  const Vec3 a(-0.2, 0.0, 0.0);  // within both limits: only UAV 1 can make it unsafe
+  auto project = [&](double range) {
+    SafetyConfig config = TestConfig();
+    config.sensing_range = range;
+    SafetyLayer layer = MakeLayer(config);
+    return layer.Project(model_, s, 0, a);
+  };
+  const ProjectionOutcome blind = project(0.7);
+  EXPECT_EQ(blind.path, ProjectionPath::kNominalSafe);
+  EXPECT_EQ(blind.action, a);
+  for (double range : {0.9, 3.0, std::numeric_limits<double>::infinity()}) {
+    EXPECT_NE(project(range).path, ProjectionPath::kNominalSafe) << range;
+  }
+  // Without an explicit range the layer takes the wrapped controller's (the scenario's 3 m).
+  SafetyLayer inherited = MakeLayer();
+  EXPECT_EQ(inherited.LayerSensingRange(model_), model_.config().sensing_range);
+  EXPECT_NE(inherited.Project(model_, s, 0, a).path, ProjectionPath::kNominalSafe);
+}
+
+// Where every barrier is positive now (h(x) > 0), the CBF condition h(x+) >= (1 - gamma) h(x)
+// is stricter than the projection's h(x+) >= 0: a command the CBF mode accepts unchanged the
+// projection accepts too, and the CBF mode acts on some the projection lets pass.
+TEST_F(SafetyLayerTest, CbfIsStricterThanTheProjectionAwayFromContact) {
+  core::Rng rng(21);
+  int stricter = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    core::EpisodeState s = core::testing::QuietState(model_);
+    // Far from the structure and the parked UAVs; UAV 1 outside the threshold of UAV 0.
+    s.uavs[0].p = Vec3(rng.Uniform(2.5, 3.5), rng.Uniform(-1.0, 1.0), rng.Uniform(2.0, 3.0));
+    s.uavs[0].v = RandomInBall(&rng, 1.0);
+    const Vec3 direction = RandomInBall(&rng, 1.0).normalized();
+    s.uavs[1].p = s.uavs[0].p + rng.Uniform(0.35, 1.0) * direction;
+    s.uavs[1].v = RandomInBall(&rng, 1.0);
+    const Vec3 a = RandomInBall(&rng, 1.0);
+    SafetyConfig projection = TestConfig();
+    projection.problem.braking_decel = 0.0;
+    SafetyConfig cbf = projection;
+    cbf.mode = SafetyMode::kCbf;
+    cbf.problem.cbf_gamma = 0.3;
+    SafetyLayer p_layer = MakeLayer(projection), c_layer = MakeLayer(cbf);
+    const ProjectionOutcome p = p_layer.Project(model_, s, 0, a);
+    const ProjectionOutcome c = c_layer.Project(model_, s, 0, a);
+    if (c.path == ProjectionPath::kNominalSafe) {
+      EXPECT_EQ(p.path, ProjectionPath::kNominalSafe) << "trial " << trial;
+    }
+    stricter += p.path == ProjectionPath::kNominalSafe && c.path != ProjectionPath::kNominalSafe;
+  }
+  EXPECT_GT(stricter, 10);
 }
 
 TEST(SafetyConfig, BadValuesAreRejectedWithTheValue) {
