@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -32,6 +33,37 @@ std::string Pct(const nlohmann::json& rate) {
   std::snprintf(buf, sizeof(buf), "%.1f [%.1f, %.1f]", 100.0 * rate["rate"].get<double>(),
                 100.0 * rate["ci95"][0].get<double>(), 100.0 * rate["ci95"][1].get<double>());
   return buf;
+}
+
+// How the safety layer handled each UAV step of the runs that had one: which solver path, how
+// often the fallback applied, and the latency per UAV step.
+std::string SafetyTable(const std::vector<std::string>& dirs) {
+  std::ostringstream out;
+  bool any = false;
+  for (const std::string& dir : dirs) {
+    const nlohmann::json j = ReadSummary(dir);
+    if (!j.contains("safety_stats")) continue;
+    if (!any) {
+      out << "\n| controller | safety | UAV steps | nominal safe % | certified % | Ipopt % | "
+             "certified infeasible % | fallbacks | latency p50 / p99 / max ms |\n"
+             "|---|---|---|---|---|---|---|---|---|\n";
+      any = true;
+    }
+    const nlohmann::json& s = j["safety_stats"];
+    const nlohmann::json& p = s["paths"];
+    const double n = std::max<double>(1.0, s["uav_steps"].get<double>());
+    auto pct = [&](const char* path) { return 100.0 * p.value(path, 0.0) / n; };
+    char buf[256];
+    std::snprintf(buf, sizeof(buf), "%lld | %.2f | %.2f | %.3f | %.2f | %lld | %.4f / %.4f / %.2f |\n",
+                  (long long)s["uav_steps"].get<std::int64_t>(), pct("nominal_safe"),
+                  pct("analytic"), pct("ipopt"), pct("certified_infeasible"),
+                  (long long)s["fallbacks"].get<std::int64_t>(),
+                  s["latency_ms"]["p50"].get<double>(), s["latency_ms"]["p99"].get<double>(),
+                  s["latency_ms"]["max"].get<double>());
+    out << "| " << j["controller"].get<std::string>() << " | " << j["safety"].get<std::string>()
+        << " | " << buf;
+  }
+  return out.str();
 }
 
 std::string Table(const std::vector<std::string>& dirs) {
@@ -60,6 +92,7 @@ std::string Table(const std::vector<std::string>& dirs) {
   out << "| *paper: NNO* | none | local sensing | 600 | 79.5 | 20.5 | | | | | 12.3 ± 1.2 | 12.3 | | |\n"
          "| *paper: DREAM* | none | local sensing | 600 | 91.5 | 8.5 | | | | | 11.8 ± 1.1 | 11.8 | | |\n"
          "| *paper: DREAM* | QP | local sensing | 600 | 98.0 | 2.0 | | | | | 15.2 ± 1.5 | 15.2 | | |\n";
+  out << SafetyTable(dirs);
   return out.str();
 }
 
