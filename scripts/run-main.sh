@@ -32,10 +32,14 @@ fly() {  # fly <name> <controller> [run options...]
 }
 # Safety modes, each row on the same episodes; the layer senses what the wrapped controller
 # senses (the policies' 1.5 m, the scenario's 3 m for the classical controllers):
-#   ipopt                    the paper's projection, next-position constraint alone (b = 0)
-#   ipopt,braking_decel=0.5  the projection with room to brake at 0.5 m/s^2 before contact
-#   cbf                      discrete-time CBF on the braking-aware barrier
-safety_modes=(ipopt ipopt,braking_decel=0.5 cbf)
+#   ipopt                    the paper's projection: next-position constraint alone (b = 0),
+#                            the original action when no safe one exists
+#   ipopt,braking_decel=0.5  the same with room to brake at 0.5 m/s^2 before contact
+#   ipopt,braking_decel=0.5,fallback=brake
+#                            and braking when no safe action exists (the best setting on
+#                            validation episodes, seed 2: scripts/select-safety-mode.sh)
+#   cbf                      discrete-time CBF, h(x+) >= (1 - gamma) h(x), braking-aware barrier
+safety_modes=(ipopt ipopt,braking_decel=0.5 ipopt,braking_decel=0.5,fallback=brake cbf)
 fly_with_modes() {  # fly_with_modes <name> <controller>
   fly "$1" "$2"
   local mode

@@ -248,8 +248,11 @@ SafetyConfig DefaultSafetyConfig(const std::string& mode) {
     c.problem.cbf_gamma = 1.0;
   } else if (mode == "cbf") {
     c.mode = SafetyMode::kCbf;
-    c.problem.braking_decel = 0.5;  // braking-aware barrier
+    // The braking-aware barrier; b, gamma and the fallback as chosen on validation episodes
+    // (scripts/select-safety-mode.sh, seed 2) for DREAM.
+    c.problem.braking_decel = 0.5;
     c.problem.cbf_gamma = 0.3;
+    c.fallback = FallbackMode::kBrake;
   } else {
     throw ConfigError("--safety: mode '" + mode + "' is not one of none, ipopt, cbf (or a .yaml file)");
   }

@@ -10,6 +10,7 @@
 #include "core/simulator.h"
 #include "planners/reactive.h"
 #include "planners/safety/safety_layer.h"
+#include "planners/safety/safety_spec.h"
 
 #include <benchmark/benchmark.h>
 
@@ -41,8 +42,10 @@ std::unique_ptr<vp::core::Controller> MakeInner(int which) {
 std::vector<Recorded> RecordUnsafe(int which, int episodes, std::size_t limit) {
   const auto& model = PaperModel();
   std::unique_ptr<vp::core::Controller> inner = MakeInner(which);
-  // The layer's own inner controller is not used: Project() is called directly.
-  vp::safety::SafetyLayer layer(std::make_unique<vp::planners::StraightController>());
+  // The layer's own inner controller is not used: Project() is called directly. The braking
+  // layer records the states where a layer has work to do in any mode.
+  vp::safety::SafetyLayer layer(std::make_unique<vp::planners::StraightController>(),
+                                *vp::safety::ParseSafetySpec("ipopt,braking_decel=0.5"));
   std::vector<Recorded> out;
   vp::core::EpisodeState s;
   vp::core::StepResult r;
@@ -109,17 +112,30 @@ void BM_ProjectSafe(benchmark::State& bench) {
 }
 BENCHMARK(BM_ProjectSafe);
 
-void BM_ProjectRecorded(benchmark::State& bench) {
-  RunOn(bench, Hard(static_cast<int>(bench.range(0))), {});
+// The modes of the head-to-head (range(1) indexes this list).
+const char* const kModes[] = {"ipopt", "ipopt,braking_decel=0.5", "cbf"};
+
+void ModeArgs(benchmark::internal::Benchmark* b) {
+  b->ArgNames({"inner", "mode"});
+  for (int inner : {0, 1}) {
+    for (int mode = 0; mode < 3; ++mode) b->Args({inner, mode});
+  }
 }
-BENCHMARK(BM_ProjectRecorded)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+void BM_ProjectRecorded(benchmark::State& bench) {
+  bench.SetLabel(kModes[bench.range(1)]);
+  RunOn(bench, Hard(static_cast<int>(bench.range(0))),
+        *vp::safety::ParseSafetySpec(kModes[bench.range(1)]));
+}
+BENCHMARK(BM_ProjectRecorded)->Apply(ModeArgs)->Unit(benchmark::kMicrosecond);
 
 void BM_IpoptRecorded(benchmark::State& bench) {
-  vp::safety::SafetyConfig config;
+  bench.SetLabel(kModes[bench.range(1)]);
+  vp::safety::SafetyConfig config = *vp::safety::ParseSafetySpec(kModes[bench.range(1)]);
   config.analytic_projection = false;
   RunOn(bench, Hard(static_cast<int>(bench.range(0))), config);
 }
-BENCHMARK(BM_IpoptRecorded)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_IpoptRecorded)->Apply(ModeArgs)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

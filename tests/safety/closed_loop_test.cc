@@ -3,7 +3,7 @@
 // the shipped DREAM policy (with the policy's 1.5 m sensing, in a dense world where it collides
 // often) by the margins stated below. Measured when the margins were set (seed 11):
 //   straight, 20 episodes:        none 62, ipopt 62, ipopt braking 4, cbf 0 collisions / 120
-//   DREAM dense, 40 episodes:     none 31, ipopt 30, ipopt braking 7, cbf 4 / 320
+//   DREAM dense, 40 episodes:     none 31, ipopt 30, ipopt braking 7, cbf 0 / 320
 // The paper's constraint alone (ipopt, b = 0) moves the next position by at most
 // dt^2/2 a_max = 5 mm: it cannot act in time, and the test only asks that it does no harm.
 
