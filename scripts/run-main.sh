@@ -31,13 +31,28 @@ fly() {  # fly <name> <controller> [run options...]
     --episodes "$episodes" --seed 1 --out "$out/run_$name" --record "$@"
   runs+=("$out/run_$name")
 }
+# Safety modes, each row on the same episodes; the layer senses what the wrapped controller
+# senses (the policies' 1.5 m, the scenario's 3 m for the classical controllers):
+#   ipopt                    the paper's projection: next-position constraint alone (b = 0),
+#                            the original action when no safe one exists
+#   ipopt,braking_decel=0.5  the same with room to brake at 0.5 m/s^2 before contact
+#   ipopt,braking_decel=0.5,fallback=brake
+#                            and braking when no safe action exists (the best setting on
+#                            validation episodes, seed 2: scripts/select-safety-mode.sh)
+#   cbf                      discrete-time CBF, h(x+) >= (1 - gamma) h(x), braking-aware barrier
+safety_modes=(ipopt ipopt,braking_decel=0.5 ipopt,braking_decel=0.5,fallback=brake cbf)
+fly_with_modes() {  # fly_with_modes <name> <controller>
+  fly "$1" "$2"
+  local mode
+  for mode in "${safety_modes[@]}"; do
+    fly "$1_safety_${mode//[,=.]/_}" "$2" --safety "$mode"
+  done
+}
 fly straight straight
-fly potential potential
-fly potential_safety potential --safety ipopt
+fly_with_modes potential potential
 for policy in dream nno; do
   if [ -f "data/policies/$policy.pt" ]; then
-    fly "$policy" "$policy:data/policies/$policy.pt"
-    fly "${policy}_safety" "$policy:data/policies/$policy.pt" --safety ipopt
+    fly_with_modes "$policy" "$policy:data/policies/$policy.pt"
   fi
 done
 fly ompl_sst ompl:SST
