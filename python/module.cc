@@ -8,6 +8,7 @@
 #include "core/simulator.h"
 #include "planners/controller_factory.h"
 #include "planners/safety/safety_layer.h"
+#include "planners/safety/safety_spec.h"
 #include "python/env_core.h"
 #ifdef VP_WITH_LEARNING
 #include "learning/learned_controller.h"
@@ -455,15 +456,11 @@ void RequireSameModel(const Env& env, const ModelPtr& model, const char* who) {
 
 class ControllerBinding {
  public:
-  ControllerBinding(const std::string& name, const Env& env, const std::string& safety,
-                    const std::string& fallback)
+  /// `safety`: the spec of `vertiport run --safety` ("none", "ipopt,braking_decel=0.5", ...).
+  ControllerBinding(const std::string& name, const Env& env, const std::string& safety)
       : model_(env.model_ptr()), controller_(MakeController(name, *model_)) {
-    if (safety == "ipopt") {
-      safety::SafetyConfig config;
-      config.fallback = safety::ParseFallbackMode(fallback);
-      controller_ = std::make_unique<safety::SafetyLayer>(std::move(controller_), config);
-    } else if (safety != "none") {
-      throw io::ConfigError("controller: safety: '" + safety + "' is not one of none, ipopt");
+    if (const auto config = safety::ParseSafetySpec(safety)) {
+      controller_ = std::make_unique<safety::SafetyLayer>(std::move(controller_), *config);
     }
     actions_.assign(model_->config().num_uavs, core::Vec3::Zero());
   }
@@ -509,13 +506,12 @@ class SafetyFilterBinding {
              std::vector<core::Vec3>*) override {}
   };
 
-  SafetyFilterBinding(const Env& env, const std::string& fallback, double margin, double braking_decel)
-      : model_(env.model_ptr()) {
-    safety::SafetyConfig config;
-    config.fallback = safety::ParseFallbackMode(fallback);
-    config.problem.margin = margin;
-    config.problem.braking_decel = braking_decel;
-    layer_ = std::make_unique<safety::SafetyLayer>(std::make_unique<Proposed>(), config);
+  /// `safety`: a spec of `vertiport run --safety` other than "none". The proposing policy is
+  /// unknown to the layer: it senses the scenario's `sensing_range` unless the spec says.
+  SafetyFilterBinding(const Env& env, const std::string& safety) : model_(env.model_ptr()) {
+    const auto config = safety::ParseSafetySpec(safety);
+    if (!config) throw io::ConfigError("SafetyFilter: safety 'none' filters nothing");
+    layer_ = std::make_unique<safety::SafetyLayer>(std::make_unique<Proposed>(), *config);
   }
 
   /// Returns (safe actions (U, 3), modified (U,) bool); rows of inactive UAVs are copied.
@@ -733,16 +729,16 @@ PYBIND11_MODULE(_vertiport, m) {
       .def_property_readonly("episodes_done", [](const VectorEnvBinding& v) { return v.batch_->env().episodes_done(); });
 
   py::class_<ControllerBinding>(m, "Controller")
-      .def(py::init<const std::string&, const Env&, const std::string&, const std::string&>(), py::arg("name"),
-           py::arg("env"), py::arg("safety") = "none", py::arg("fallback") = "nominal")
+      .def(py::init<const std::string&, const Env&, const std::string&>(), py::arg("name"),
+           py::arg("env"), py::arg("safety") = "none")
       .def("act", &ControllerBinding::Act, py::arg("env"))
       .def("end_episode", &ControllerBinding::EndEpisode, py::arg("env"))
       .def("stats_json", &ControllerBinding::Stats)
       .def_property_readonly("name", &ControllerBinding::name);
 
   py::class_<SafetyFilterBinding>(m, "SafetyFilter")
-      .def(py::init<const Env&, const std::string&, double, double>(), py::arg("env"), py::arg("fallback") = "nominal",
-           py::arg("margin") = 0.01, py::arg("braking_decel") = 0.5)
+      .def(py::init<const Env&, const std::string&>(), py::arg("env"),
+           py::arg("safety") = "ipopt,braking_decel=0.5")
       .def("filter", &SafetyFilterBinding::Filter, py::arg("env"), py::arg("actions"))
       .def("stats_json", &SafetyFilterBinding::Stats);
 

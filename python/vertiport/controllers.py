@@ -18,8 +18,8 @@ class Controller:
     or builds its own observation (learned ones); BeginEpisode runs on the first act() of each
     episode."""
 
-    def __init__(self, name, env, safety="none", fallback="nominal"):
-        self._core = _vertiport.Controller(name, _core_env(env), safety, fallback)
+    def __init__(self, name, env, safety="none"):
+        self._core = _vertiport.Controller(name, _core_env(env), safety)
         self.name = self._core.name
 
     def act_array(self, env):
@@ -35,11 +35,12 @@ class Controller:
         return json.loads(self._core.stats_json())
 
 
-def controller(name, env, safety="none", fallback="nominal"):
+def controller(name, env, safety="none"):
     """`vertiport.controller("potential" | "straight" | "ompl:SST" | "dream:PATH" | "nno:PATH",
-    env)`: the controller of `vertiport run --controller NAME` for env's scenario; safety="ipopt"
-    wraps it in the safety layer (as `run --safety ipopt`)."""
-    return Controller(name, env, safety, fallback)
+    env)`: the controller of `vertiport run --controller NAME` for env's scenario; `safety` is a
+    spec of `run --safety` ("ipopt", "ipopt,braking_decel=0.5", "cbf,gamma=0.2", a YAML file)
+    and wraps it in the safety layer."""
+    return Controller(name, env, safety)
 
 
 class SafetyFilter:
@@ -47,8 +48,10 @@ class SafetyFilter:
     filter(env, actions) returns actions of the same form (dict or (num_uavs, 3) array), each
     active UAV's command projected onto the safe set; `last_modified` tells which changed."""
 
-    def __init__(self, env, fallback="nominal", margin=0.01, braking_decel=0.5):
-        self._core = _vertiport.SafetyFilter(_core_env(env), fallback, margin, braking_decel)
+    def __init__(self, env, safety="ipopt,braking_decel=0.5"):
+        """`safety`: a spec of `vertiport run --safety` (not "none"); the layer senses the
+        scenario's sensing_range unless the spec sets sensing_range."""
+        self._core = _vertiport.SafetyFilter(_core_env(env), safety)
         self._num_uavs = _core_env(env).model.config["num_uavs"]
         self.last_modified = np.zeros(self._num_uavs, dtype=bool)
 

@@ -34,7 +34,7 @@ def evaluate(policy, scenario=DEFAULT_SCENARIO, episodes=100, seed=1, safety="no
     """Flies episodes 0..episodes-1 of `seed` and returns the summary (the keys of
     summary.json). `policy`: a controller name (as `vertiport run --controller`) or a callable
     policy(env, observations) -> {agent: action}, called with the observations of the agents
-    still flying (env.agents). With safety="ipopt" a name gets the C++
+    still flying (env.agents). With a safety spec (as `run --safety`) a name gets the C++
     safety layer, a callable's actions go through SafetyFilter."""
     from .controllers import SafetyFilter
 
@@ -44,7 +44,7 @@ def evaluate(policy, scenario=DEFAULT_SCENARIO, episodes=100, seed=1, safety="no
         act = lambda e, obs: ctrl.act(e)  # noqa: E731
         name = ctrl.name
     else:
-        guard = SafetyFilter(env) if safety == "ipopt" else None
+        guard = SafetyFilter(env, safety) if safety != "none" else None
         act = (lambda e, obs: guard.filter(e, policy(e, obs))) if guard else policy  # noqa: E731
         name = getattr(policy, "__name__", "python")
     acc = RunAccumulator()

@@ -19,7 +19,7 @@ TIMING = {"wall_time_s", "env_steps_per_s", "sim_only_env_steps_per_s", "control
 def outcome_keys(summary):
     return {k: v for k, v in summary.items() if k not in TIMING and k not in
             ("controller", "safety", "scenario", "scenario_file", "seed", "episodes", "controller_stats",
-             "safety_stats")}
+             "safety_stats", "safety_params", "information")}
 
 
 @pytest.mark.skipif(not os.path.exists(BINARY), reason=f"vertiport binary not built at {BINARY}")
