@@ -16,6 +16,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <memory>
 #include <string>
 
@@ -88,7 +89,15 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"straight", "cbf", false, 20, 40},
                       Case{"dream:data/policies/dream.pt", "ipopt", true, 40, 0},
                       Case{"dream:data/policies/dream.pt", "ipopt,braking_decel=0.5", true, 40, 15},
-                      Case{"dream:data/policies/dream.pt", "cbf", true, 40, 15}));
+                      Case{"dream:data/policies/dream.pt", "cbf", true, 40, 15}),
+    [](const ::testing::TestParamInfo<Case>& info) {
+      std::string name = std::string(info.param.dense ? "DreamDense_" : "Straight_") +
+                         info.param.safety;
+      for (char& ch : name) {
+        if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+      }
+      return name;
+    });
 
 }  // namespace
 }  // namespace vp::safety
