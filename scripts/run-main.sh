@@ -63,7 +63,7 @@ echo "== 5. the table"
 echo "== 6. the browser report: table, figures, 3D replays of the failed episodes ($out/report.html)"
 viewer="${VP_BUILD_DIR:-build}/apps/web/viewer.js"
 if [ -f "$viewer" ]; then
-  "$bin" view "${runs[@]}" --out "$out/report.html" --title "Head to head: paper scenario, $episodes episodes, seed 1"
+  "$bin" view "${runs[@]}" --out "$out/report.html" --max-replay-mb 24 --title "Head to head: paper scenario, $episodes episodes, seed 1"
 else
   echo "skipped: $viewer was not built (node and npm were not found when the build ran)"
 fi
