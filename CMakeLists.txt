@@ -37,7 +37,7 @@ endif()
 
 include(cmake/VpTargets.cmake)
 
-add_subdirectory(core/io)
+add_subdirectory(core/base)
 add_subdirectory(geometry)
 add_subdirectory(core)
 add_subdirectory(planners)

@@ -1,6 +1,6 @@
 #include "apps/controller_factory.h"
 
-#include "core/io/config_reader.h"
+#include "core/base/config_reader.h"
 #include "planners/controller_factory.h"
 #ifdef VP_WITH_LEARNING
 #include "learning/learned_controller.h"

@@ -1,7 +1,7 @@
 // `vertiport geometry-distances`: signed distance from stdin points to the structure.
 
 #include "apps/command.h"
-#include "core/io/config_reader.h"
+#include "core/base/config_reader.h"
 #include "geometry/vertiport_structure.h"
 
 #include <cmath>

@@ -1,7 +1,7 @@
 // The `vertiport` binary: one entry point, one subcommand per task (SPEC section 7).
 
 #include "apps/command.h"
-#include "core/io/config_reader.h"
+#include "core/base/config_reader.h"
 
 #include <algorithm>
 #include <exception>

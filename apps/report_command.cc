@@ -2,8 +2,8 @@
 // summary.json of several `vertiport run` directories, with the paper's rows for reference.
 
 #include "apps/command.h"
-#include "core/io/atomic_file.h"
-#include "core/io/config_reader.h"
+#include "core/base/atomic_file.h"
+#include "core/base/config_reader.h"
 
 #include <nlohmann/json.hpp>
 

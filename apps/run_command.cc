@@ -3,8 +3,8 @@
 
 #include "apps/command.h"
 #include "apps/controller_factory.h"
-#include "core/io/atomic_file.h"
-#include "core/io/config_reader.h"
+#include "core/base/atomic_file.h"
+#include "core/base/config_reader.h"
 #include "core/metrics.h"
 #include "core/runner.h"
 #include "core/trajectory_recorder.h"

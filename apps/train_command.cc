@@ -4,7 +4,7 @@
 
 #ifdef VP_WITH_LEARNING
 #include "apps/controller_factory.h"
-#include "core/io/config_reader.h"
+#include "core/base/config_reader.h"
 #include "learning/trainer.h"
 
 #include <unistd.h>

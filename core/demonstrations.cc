@@ -1,7 +1,7 @@
 #include "core/demonstrations.h"
 
-#include "core/io/atomic_file.h"
-#include "core/io/config_reader.h"
+#include "core/base/atomic_file.h"
+#include "core/base/config_reader.h"
 
 #include <cstring>
 #include <fstream>

@@ -1,6 +1,6 @@
 #include "core/scenario.h"
 
-#include "core/io/config_reader.h"
+#include "core/base/config_reader.h"
 
 #include <filesystem>
 

@@ -1,6 +1,6 @@
 #include "core/simulator.h"
 
-#include "core/io/config_reader.h"
+#include "core/base/config_reader.h"
 
 #include <algorithm>
 #include <cmath>

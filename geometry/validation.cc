@@ -1,6 +1,6 @@
 #include "geometry/validation.h"
 
-#include "core/rng.h"
+#include "core/base/rng.h"
 #include "geometry/closed_form.h"
 #include "geometry/exact_reference.h"
 #include "geometry/fcl_backend.h"

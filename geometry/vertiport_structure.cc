@@ -1,6 +1,6 @@
 #include "geometry/vertiport_structure.h"
 
-#include "core/io/config_reader.h"
+#include "core/base/config_reader.h"
 
 #include <cmath>
 #include <limits>

@@ -1,7 +1,7 @@
 #include "learning/policy_net.h"
 
-#include "core/io/atomic_file.h"
-#include "core/io/config_reader.h"
+#include "core/base/atomic_file.h"
+#include "core/base/config_reader.h"
 
 #include <cmath>
 #include <cstdio>

@@ -1,9 +1,9 @@
 #include "learning/trainer.h"
 
-#include "core/io/atomic_file.h"
+#include "core/base/atomic_file.h"
 #include "core/metrics.h"
 #include "core/observation.h"
-#include "core/rng.h"
+#include "core/base/rng.h"
 #include "core/simulator.h"
 #include "learning/behaviour_cloning.h"
 #include "learning/policy_net.h"

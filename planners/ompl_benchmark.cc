@@ -1,8 +1,8 @@
 #include "planners/ompl_benchmark.h"
 
-#include "core/io/atomic_file.h"
-#include "core/io/config_reader.h"
-#include "core/rng.h"
+#include "core/base/atomic_file.h"
+#include "core/base/config_reader.h"
+#include "core/base/rng.h"
 #include "core/simulator.h"
 #include "planners/ompl_internal.h"
 

@@ -1,6 +1,6 @@
 #include "planners/ompl_config.h"
 
-#include "core/io/config_reader.h"
+#include "core/base/config_reader.h"
 
 #include <cerrno>
 #include <cmath>

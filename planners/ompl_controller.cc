@@ -1,7 +1,7 @@
 #include "planners/ompl_controller.h"
 
 #include "core/metrics.h"
-#include "core/rng.h"
+#include "core/base/rng.h"
 
 #include <nlohmann/json.hpp>
 

@@ -1,6 +1,6 @@
 #include "planners/safety/safety_layer.h"
 
-#include "core/io/config_reader.h"
+#include "core/base/config_reader.h"
 
 #include <nlohmann/json.hpp>
 

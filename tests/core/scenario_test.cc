@@ -1,6 +1,6 @@
 // Scenario files: defaults, and every kind of bad input rejected with file, field and value.
 
-#include "core/io/config_reader.h"
+#include "core/base/config_reader.h"
 #include "core/scenario.h"
 
 #include <gtest/gtest.h>

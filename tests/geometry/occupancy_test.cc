@@ -4,8 +4,8 @@
 
 #include "geometry/occupancy.h"
 
-#include "core/io/config_reader.h"
-#include "core/rng.h"
+#include "core/base/config_reader.h"
+#include "core/base/rng.h"
 #include "geometry/closed_form.h"
 #include "geometry/vertiport_structure.h"
 

@@ -1,7 +1,7 @@
 // Networks, PPO pieces, policy files and training of learning/ (one TU: torch is slow to compile).
 
 #include "core/demonstrations.h"
-#include "core/io/config_reader.h"
+#include "core/base/config_reader.h"
 #include "learning/behaviour_cloning.h"
 #include "learning/learned_controller.h"
 #include "learning/policy_net.h"

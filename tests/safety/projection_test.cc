@@ -4,7 +4,7 @@
 #include "planners/safety/ipopt_projection.h"
 #include "planners/safety/projection.h"
 
-#include "core/rng.h"
+#include "core/base/rng.h"
 #include "core/simulator.h"
 #include "geometry/closed_form.h"
 #include "tests/core/test_world.h"

@@ -3,8 +3,8 @@
 
 #include "planners/safety/safety_layer.h"
 
-#include "core/io/config_reader.h"
-#include "core/rng.h"
+#include "core/base/config_reader.h"
+#include "core/base/rng.h"
 #include "planners/reactive.h"
 #include "tests/core/test_world.h"
 

@@ -1,4 +1,4 @@
-#include "core/io/config_reader.h"
+#include "core/base/config_reader.h"
 
 #include <cmath>
 #include <fstream>
