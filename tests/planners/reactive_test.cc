@@ -2,7 +2,7 @@
 
 #include "core/metrics.h"
 #include "core/runner.h"
-#include "test_world.h"
+#include "tests/core/test_world.h"
 
 #include <gtest/gtest.h>
 
