@@ -11,4 +11,4 @@ add_library(vp_core
   demonstrations.cc)
 add_library(vp::core ALIAS vp_core)
 target_include_directories(vp_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
-target_link_libraries(vp_core PUBLIC vp::geometry vp::io nlohmann_json::nlohmann_json)
+target_link_libraries(vp_core PUBLIC vp::geometry vp::base nlohmann_json::nlohmann_json)

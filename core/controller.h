@@ -25,15 +25,12 @@ class Controller {
   /// The name as given on the command line, e.g. "potential" or "ompl:SST".
   virtual std::string name() const = 0;
 
-  /// True if Act() needs `observation` (the runner builds it only then).
-  virtual bool needs_observation() const { return false; }
-
   /// Start of an episode: the state after ResetEpisode.
   virtual void BeginEpisode(const Model& model, const EpisodeState& state) {}
 
   /// Writes one commanded acceleration (m/s^2, world frame) per UAV into `actions`
-  /// (size = number of UAVs; entries of inactive UAVs are ignored). `observation` is null
-  /// unless needs_observation(). Must not throw for numerical trouble: NaN/Inf commands are
+  /// (size = number of UAVs; entries of inactive UAVs are ignored). `observation` is null (learned
+  /// controllers build their own). Must not throw for numerical trouble: NaN/Inf commands are
   /// counted by the simulator and replaced by hovering.
   virtual void Act(const Model& model, const EpisodeState& state, const Observation* observation,
                    std::vector<Vec3>* actions) = 0;

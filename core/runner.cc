@@ -32,9 +32,7 @@ RunResult RunEpisodes(const Model& model, Controller* controller, const RunOptio
   RunResult out;
   EpisodeState state, before;
   StepResult result;
-  Observation observation;
   std::vector<Vec3> actions(model.config().num_uavs, Vec3::Zero());
-  const bool wants_obs = controller->needs_observation();
   const auto t_start = Clock::now();
 
   for (std::int64_t k = 0; k < options.episodes; ++k) {
@@ -43,9 +41,8 @@ RunResult RunEpisodes(const Model& model, Controller* controller, const RunOptio
     if (observer) observer->BeginEpisode(model, state);
     while (!state.done) {
       const auto t0 = Clock::now();
-      if (wants_obs) BuildObservation(model, state, &observation);
       for (Vec3& a : actions) a.setZero();
-      controller->Act(model, state, wants_obs ? &observation : nullptr, &actions);
+      controller->Act(model, state, nullptr, &actions);
       const auto t1 = Clock::now();
       if (observer) before = state;
       Step(model, actions, &state, &result);

@@ -98,9 +98,6 @@ Model::Model(ScenarioConfig config, geometry::VertiportStructure structure)
       throw io::ConfigError(where + ": nce.radius: the airspace is too small for the NCEs");
     }
   }
-  structure_.Bounds(&reach_lo_, &reach_hi_);
-  reach_lo_.array() -= structure_threshold();
-  reach_hi_.array() += structure_threshold();
 }
 
 Model Model::Load(const std::string& scenario_path) {

@@ -71,15 +71,9 @@ class Model {
   double uav_uav_threshold() const { return 2.0 * config_.uav_radius + config_.delta; }
   double uav_nce_threshold() const { return config_.uav_radius + config_.nce_radius + config_.delta; }
 
-  /// Structure bounding box grown by the structure threshold: a UAV centre outside it cannot
-  /// collide with any component (cheap broad phase for the hot path).
-  const Vec3& structure_reach_lo() const { return reach_lo_; }
-  const Vec3& structure_reach_hi() const { return reach_hi_; }
-
  private:
   ScenarioConfig config_;
   geometry::VertiportStructure structure_;
-  Vec3 reach_lo_, reach_hi_;
 };
 
 }  // namespace vp::core

@@ -7,7 +7,7 @@ add_library(vp_geometry
 add_library(vp::geometry ALIAS vp_geometry)
 target_include_directories(vp_geometry PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(vp_geometry
-  PUBLIC vp::io Eigen3::Eigen
+  PUBLIC vp::base Eigen3::Eigen
   PRIVATE fcl ${OCTOMAP_LIBRARIES})
 target_include_directories(vp_geometry SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 

@@ -3,4 +3,4 @@
 add_library(vp_learning policy_net.cc trainer.cc behaviour_cloning.cc learned_controller.cc)
 add_library(vp::learning ALIAS vp_learning)
 target_include_directories(vp_learning PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
-target_link_libraries(vp_learning PUBLIC vp::core ${TORCH_LIBRARIES})
+target_link_libraries(vp_learning PUBLIC vp::core PRIVATE ${TORCH_LIBRARIES})

@@ -11,7 +11,7 @@ packages=(
   libfcl-dev libccd-dev liboctomap-dev libeigen3-dev
   coinor-libipopt-dev libcgal-dev libgmp-dev libmpfr-dev
   libtorch-dev libopenblas0-pthread
-  libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
+  libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

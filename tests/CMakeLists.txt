@@ -17,7 +17,8 @@ if(TARGET vp::safety)
   vp_add_test_folder(planners/safety vp::core vp::planners vp::safety)
 endif()
 if(TARGET vp::learning)
-  vp_add_test_folder(learning vp::core vp::planners vp::learning)
+  # Learning tests exercise the networks directly, so they link LibTorch themselves.
+  vp_add_test_folder(learning vp::core vp::planners vp::learning ${TORCH_LIBRARIES})
 endif()
 
 if(VP_BUILD_BENCHMARKS)

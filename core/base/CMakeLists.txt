@@ -1,5 +1,6 @@
-# vp::io: reading validated YAML configuration and writing files atomically.
-add_library(vp_io config_reader.cc atomic_file.cc)
-add_library(vp::io ALIAS vp_io)
-target_include_directories(vp_io PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
-target_link_libraries(vp_io PUBLIC yaml-cpp Eigen3::Eigen)
+# vp::base: the bottom layer that geometry/ and core/ both sit on: reading validated YAML
+# configuration, writing files atomically, deterministic random numbers (header-only rng.h).
+add_library(vp_base config_reader.cc atomic_file.cc)
+add_library(vp::base ALIAS vp_base)
+target_include_directories(vp_base PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+target_link_libraries(vp_base PUBLIC yaml-cpp Eigen3::Eigen)

@@ -104,7 +104,6 @@ class SafetyLayer : public core::Controller {
   SafetyLayer(std::unique_ptr<core::Controller> inner, SafetyConfig config = {});
 
   std::string name() const override { return inner_->name(); }
-  bool needs_observation() const override { return inner_->needs_observation(); }
   void BeginEpisode(const core::Model& model, const core::EpisodeState& state) override;
   void Act(const core::Model& model, const core::EpisodeState& state,
            const core::Observation* observation, std::vector<Vec3>* actions) override;

@@ -22,9 +22,8 @@ using core::Vec3;
 // A controller that commands a fixed acceleration for every UAV.
 class FixedController : public core::Controller {
  public:
-  explicit FixedController(Vec3 a, bool observation = false) : a_(a), observation_(observation) {}
+  explicit FixedController(Vec3 a) : a_(a) {}
   std::string name() const override { return "fixed"; }
-  bool needs_observation() const override { return observation_; }
   void Act(const core::Model&, const core::EpisodeState& state, const core::Observation*,
            std::vector<Vec3>* actions) override {
     for (Vec3& a : *actions) a = a_;
@@ -33,7 +32,6 @@ class FixedController : public core::Controller {
 
  private:
   Vec3 a_;
-  bool observation_;
 };
 
 // Defaults, except a wall-clock budget no loaded test machine hits: a budget that fires makes
@@ -75,9 +73,8 @@ TEST_F(SafetyLayerTest, SafeNominalComesBackUnchangedWithoutSolverCall) {
 TEST_F(SafetyLayerTest, WrapsAnyControllerAndProjectsEveryActiveUav) {
   core::EpisodeState s = core::testing::QuietState(model_);
   s.uavs[2].status = core::UavStatus::kSuccess;
-  SafetyLayer layer(std::make_unique<FixedController>(Vec3(2.0, 0, 0), true), TestConfig());
+  SafetyLayer layer(std::make_unique<FixedController>(Vec3(2.0, 0, 0)), TestConfig());
   EXPECT_EQ(layer.name(), "fixed");
-  EXPECT_TRUE(layer.needs_observation());
   std::vector<Vec3> actions(s.uavs.size(), Vec3::Zero());
   layer.BeginEpisode(model_, s);
   layer.Act(model_, s, nullptr, &actions);
