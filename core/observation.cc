@@ -61,10 +61,10 @@ void AppendAgentObservation(const Model& model, const EpisodeState& state, int u
     candidates.push_back(cand);
   }
   for (const geometry::Component& comp : model.structure().components()) {
-    const double d = geometry::PointCylinderSignedDistance(me.p, comp.shape) - c.uav_radius;
+    const double d = geometry::SignedDistance(me.p, comp.shape) - c.uav_radius;
     if (d > range) continue;
-    Fill(&cand, EntityType::kStructure, comp.shape.center - me.p, -me.v, comp.shape.radius,
-         comp.shape.axis, comp.shape.half_length(), d);
+    const geometry::ShapeFeatures s = geometry::FeaturesOf(comp.shape);
+    Fill(&cand, EntityType::kStructure, s.center - me.p, -me.v, s.radius, s.axis, s.half_length, d);
     candidates.push_back(cand);
   }
   // Nearest first (ties by insertion order) so fixed-size encoders (NNO) take a prefix.

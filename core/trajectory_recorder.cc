@@ -67,12 +67,14 @@ void TrajectoryRecorder::BeginEpisode(const Model& model, const EpisodeState& st
   const ScenarioConfig& c = model.config();
   nlohmann::json components = nlohmann::json::array();
   for (const auto& comp : model.structure().components()) {
+    // The observation's description of the solid (length = 2 half lengths, exact in doubles).
+    const geometry::ShapeFeatures s = geometry::FeaturesOf(comp.shape);
     components.push_back({{"name", comp.name},
-                          {"kind", comp.kind},
-                          {"center", Vec(comp.shape.center)},
-                          {"axis", Vec(comp.shape.axis)},
-                          {"radius", comp.shape.radius},
-                          {"length", comp.shape.length}});
+                          {"kind", geometry::ToString(comp.kind)},
+                          {"center", Vec(s.center)},
+                          {"axis", Vec(s.axis)},
+                          {"radius", s.radius},
+                          {"length", 2.0 * s.half_length}});
   }
   nlohmann::json missions = nlohmann::json::array();
   for (int i = 0; i < static_cast<int>(state.uavs.size()); ++i) {

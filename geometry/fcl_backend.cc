@@ -11,6 +11,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 #include <tuple>
 
 namespace vp::geometry {
@@ -163,7 +165,13 @@ FclScene::FclScene(const VertiportStructure& structure, const std::vector<double
   m.ids.resize(comps.size() + sphere_radii.size());
   m.radii = sphere_radii;
   for (std::size_t k = 0; k < comps.size(); ++k) {
-    const Cylinder& c = comps[k].shape;
+    // FCL is a validation backend for the cylinder kernel (geometry_exact); other shapes have
+    // no FCL counterpart here.
+    if (comps[k].shape.kind != ShapeKind::kCylinder) {
+      throw std::invalid_argument("FclScene: component '" + comps[k].name + "' is a " +
+                                  ToString(comps[k].shape.kind) + ", FCL models cylinders only");
+    }
+    const Cylinder& c = comps[k].shape.cylinder;
     m.shapes.push_back(c);
     auto obj = std::make_unique<fcl::CollisionObjectd>(
         std::make_shared<fcl::Cylinderd>(c.radius, c.length), CylinderPose(c));

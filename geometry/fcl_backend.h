@@ -1,6 +1,8 @@
 #pragma once
 /// FCL 0.7 (with libccd) as an independent second backend behind the same request/result
-/// interface as the closed form. FCL headers stay inside fcl_backend.cc.
+/// interface as the closed form, used to validate it (validate-geometry, tests, benchmarks):
+/// it lives in vp::geometry_exact beside the CGAL reference, and nothing in the simulation loop
+/// links it. FCL headers stay inside fcl_backend.cc.
 ///
 /// Traps handled inside: FCL 0.7.0 returns -1 for penetrating pairs unless signed distance is
 /// requested, and its libccd paths can throw std::logic_error at degenerate configurations;

@@ -8,6 +8,41 @@
 
 namespace vp::geometry {
 
+const char* ToString(ComponentKind kind) {
+  switch (kind) {
+    case ComponentKind::kPad: return "pad";
+    case ComponentKind::kFrame: return "frame";
+    case ComponentKind::kSpine: return "spine";
+    case ComponentKind::kBase: return "base";
+  }
+  return "?";
+}
+
+namespace {
+
+// The YAML keys of each shape kind, after `shape:` (absent: cylinder).
+Shape ReadShape(io::MapReader& c) {
+  std::string kind = "cylinder";
+  c.Read("shape", &kind);
+  Shape shape;
+  if (kind == ToString(ShapeKind::kCylinder)) {
+    shape.kind = ShapeKind::kCylinder;
+    Cylinder& cyl = shape.cylinder;
+    c.Require("center", &cyl.center);
+    Vec3 axis;
+    c.Require("axis", &axis);
+    if (!(axis.norm() > 1e-12)) c.Fail("axis", "zero-length axis");
+    cyl.axis = axis.normalized();
+    c.Require("radius", &cyl.radius, io::Bound::kPositive);
+    c.Require("length", &cyl.length, io::Bound::kPositive);
+  } else {
+    c.Fail("shape", "value '" + kind + "' must be one of cylinder");
+  }
+  return shape;
+}
+
+}  // namespace
+
 std::vector<Vec3> EntryRegion::GridPoints() const {
   std::vector<Vec3> points;
   points.reserve(static_cast<std::size_t>(grid_x) * grid_y);
@@ -34,7 +69,8 @@ VertiportStructure VertiportStructure::Load(const std::string& path) {
 
   std::vector<Component> components;
   std::set<std::string> names;
-  static const std::set<std::string> kKinds = {"pad", "frame", "spine", "base"};
+  const ComponentKind kinds[] = {ComponentKind::kPad, ComponentKind::kFrame,
+                                 ComponentKind::kSpine, ComponentKind::kBase};
   for (io::MapReader& c : top.ChildList("components")) {
     Component comp;
     c.Require("name", &comp.name);
@@ -42,17 +78,17 @@ VertiportStructure VertiportStructure::Load(const std::string& path) {
       c.Fail("name", "value '" + comp.name + "' must be non-empty without spaces, commas or quotes");
     }
     if (!names.insert(comp.name).second) c.Fail("name", "duplicate component name '" + comp.name + "'");
-    c.Require("kind", &comp.kind);
-    if (!kKinds.count(comp.kind)) {
-      c.Fail("kind", "value '" + comp.kind + "' must be one of pad, frame, spine, base");
+    std::string kind;
+    c.Require("kind", &kind);
+    bool known = false;
+    for (ComponentKind k : kinds) {
+      if (kind == ToString(k)) {
+        comp.kind = k;
+        known = true;
+      }
     }
-    c.Require("center", &comp.shape.center);
-    Vec3 axis;
-    c.Require("axis", &axis);
-    if (!(axis.norm() > 1e-12)) c.Fail("axis", "zero-length axis");
-    comp.shape.axis = axis.normalized();
-    c.Require("radius", &comp.shape.radius, Bound::kPositive);
-    c.Require("length", &comp.shape.length, Bound::kPositive);
+    if (!known) c.Fail("kind", "value '" + kind + "' must be one of pad, frame, spine, base");
+    comp.shape = ReadShape(c);
     c.Finish();
     components.push_back(std::move(comp));
   }
@@ -68,8 +104,9 @@ VertiportStructure VertiportStructure::Load(const std::string& path) {
       if (components[i].name == pad_name) pad.component = static_cast<int>(i);
     }
     if (pad.component < 0) p.Fail("pad", "value '" + pad_name + "' names no component");
-    if (components[pad.component].kind != "pad") {
-      p.Fail("pad", "value '" + pad_name + "' is a " + components[pad.component].kind + ", not a pad");
+    if (components[pad.component].kind != ComponentKind::kPad) {
+      p.Fail("pad", "value '" + pad_name + "' is a " + ToString(components[pad.component].kind) +
+                        ", not a pad");
     }
     if (!pad_components.insert(pad.component).second) {
       p.Fail("pad", "value '" + pad_name + "' has two landing points");
@@ -113,7 +150,7 @@ StructureDistance VertiportStructure::PointDistance(const Vec3& p) const {
   StructureDistance best;
   best.signed_distance = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < components_.size(); ++i) {
-    const double d = PointCylinderSignedDistance(p, components_[i].shape);
+    const double d = SignedDistance(p, components_[i].shape);
     if (d < best.signed_distance) {
       best.signed_distance = d;
       best.component = static_cast<int>(i);
@@ -131,7 +168,7 @@ DistanceResult VertiportStructure::SphereDistance(const Sphere& sphere,
     out.center_gap = out.distance;
     return out;
   }
-  out = SphereCylinderDistance(sphere, components_[nearest.component].shape, request);
+  out = SphereShapeDistance(sphere, components_[nearest.component].shape, request);
   out.component = nearest.component;
   return out;
 }
@@ -147,12 +184,20 @@ void CylinderBounds(const Cylinder& c, Vec3* lo, Vec3* hi) {
   }
 }
 
+DistanceResult SphereShapeDistance(const Sphere& sphere, const Shape& shape,
+                                   const DistanceRequest& request) {
+  switch (shape.kind) {
+    case ShapeKind::kCylinder: return SphereCylinderDistance(sphere, shape.cylinder, request);
+  }
+  return {};
+}
+
 void VertiportStructure::Bounds(Vec3* lo, Vec3* hi) const {
   *lo = Vec3::Constant(std::numeric_limits<double>::infinity());
   *hi = -*lo;
   for (const Component& c : components_) {
     Vec3 l, h;
-    CylinderBounds(c.shape, &l, &h);
+    ShapeBounds(c.shape, &l, &h);
     *lo = lo->cwiseMin(l);
     *hi = hi->cwiseMax(h);
   }

@@ -3,17 +3,25 @@
 /// the entry/exit region A. Loaded from data/vertiport.yaml; nothing about it is hard-coded.
 
 #include "geometry/closed_form.h"
-#include "geometry/shapes.h"
+#include "geometry/shape.h"
+
+#include <cstdint>
 
 #include <string>
 #include <vector>
 
 namespace vp::geometry {
 
+/// What a component is for (YAML `kind:`); only pads carry landing points.
+enum class ComponentKind : std::uint8_t { kPad, kFrame, kSpine, kBase };
+
+/// "pad", "frame", "spine", "base".
+const char* ToString(ComponentKind kind);
+
 struct Component {
   std::string name;   ///< unique, e.g. "pad_lower_px"
-  std::string kind;   ///< "pad", "frame", "spine" or "base"
-  Cylinder shape;
+  ComponentKind kind = ComponentKind::kFrame;
+  Shape shape;        ///< the solid (YAML `shape:`, default cylinder)
 };
 
 /// A pad that UAVs land on and take off from.
@@ -72,5 +80,9 @@ class VertiportStructure {
 
 /// Axis-aligned bounding box of one cylinder, m.
 void CylinderBounds(const Cylinder& c, Vec3* lo, Vec3* hi);
+
+/// Sphere against one component's solid (result.component left -1).
+DistanceResult SphereShapeDistance(const Sphere& sphere, const Shape& shape,
+                                   const DistanceRequest& request = {});
 
 }  // namespace vp::geometry

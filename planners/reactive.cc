@@ -42,13 +42,15 @@ void StraightController::Act(const core::Model& model, const core::EpisodeState&
 bool PadApproachPoint(const core::Model& model, int pad, double radius, Vec3* point) {
   const auto& structure = model.structure();
   const Vec3 landing = structure.pads()[pad].landing_point;
-  const Vec3 centre = structure.components()[structure.pads()[pad].component].shape.center;
+  const Vec3 centre =
+      geometry::FeaturesOf(structure.components()[structure.pads()[pad].component].shape).center;
   // A pad is "covered" when some other component lies above its landing point.
   bool covered = false;
   for (const auto& comp : structure.components()) {
-    const Vec3 rel = comp.shape.center - landing;
-    if (rel.z() > 0.0 && std::hypot(rel.x(), rel.y()) < comp.shape.radius + 0.2 &&
-        comp.kind == "pad") {
+    const geometry::ShapeFeatures s = geometry::FeaturesOf(comp.shape);
+    const Vec3 rel = s.center - landing;
+    if (rel.z() > 0.0 && std::hypot(rel.x(), rel.y()) < s.radius + 0.2 &&
+        comp.kind == geometry::ComponentKind::kPad) {
       covered = true;
     }
   }
@@ -130,7 +132,7 @@ void PotentialController::Act(const core::Model& model, const core::EpisodeState
       repel(away, away.norm() - c.uav_radius - c.nce_radius - c.delta, config_.nce_influence, 0.0);
     }
     for (const auto& comp : components) {
-      const geometry::PointCylinderResult r = geometry::PointCylinderDistance(u.p, comp.shape);
+      const geometry::SurfacePoint r = geometry::NearestSurfacePoint(u.p, comp.shape);
       const double d = r.signed_distance - c.uav_radius - c.delta;
       if (d >= config_.structure_influence) continue;
       Vec3 away = u.p - r.nearest_point;

@@ -22,53 +22,7 @@ constexpr double kNewtonTolerance = 1e-10;
 
 bool Finite(const Vec3& a) { return a.allFinite(); }
 
-// Projector onto the plane normal to both the axis and the radial direction (the tangential
-// direction t t^T), the curvature term of the distance to a circle or an infinite cylinder.
-Mat3 TangentialProjector(const Vec3& axis, const Vec3& radial) {
-  return Mat3::Identity() - axis * axis.transpose() - radial * radial.transpose();
-}
-
 }  // namespace
-
-CylinderDistance CylinderDistanceDerivatives(const Vec3& y, const geometry::Cylinder& cylinder) {
-  const geometry::CylinderCoordinates cc = geometry::ToCylinderCoordinates(y, cylinder);
-  const Vec3& u = cylinder.axis;
-  const Vec3& e = cc.radial_direction;
-  const double rho = cc.radial;
-  const double side = cc.axial >= 0.0 ? 1.0 : -1.0;
-  const double out_axial = std::abs(cc.axial) - cylinder.half_length();
-  const double out_radial = rho - cylinder.radius;
-
-  CylinderDistance out;
-  out.distance = geometry::PointCylinderSignedDistance(y, cylinder);
-  // On the axis (rho = 0) the side curvature is undefined; it only occurs deep inside a solid
-  // whose radius exceeds its half length, where the constraint is violated anyway.
-  const bool curved = rho > 1e-12;
-  if (out_axial <= 0.0 && out_radial <= 0.0) {
-    // Inside: the nearer of cap plane (flat) and side wall (curved) decides.
-    if (out_axial >= out_radial) {
-      out.gradient = side * u;
-    } else {
-      out.gradient = e;
-      if (curved) out.hessian = TangentialProjector(u, e) / rho;
-    }
-    return out;
-  }
-  const double ea = std::max(0.0, out_axial);
-  const double er = std::max(0.0, out_radial);
-  if (er == 0.0) {  // cap region: distance to a plane
-    out.gradient = side * u;
-  } else if (ea == 0.0) {  // side region: distance to an infinite cylinder
-    out.gradient = e;
-    out.hessian = TangentialProjector(u, e) / rho;
-  } else {  // rim region: distance to the rim circle
-    const double d = std::hypot(ea, er);
-    out.gradient = (side * ea * u + er * e) / d;
-    const Vec3 m = (side * er * u - ea * e) / d;
-    out.hessian = m * m.transpose() / d + (er / (d * rho)) * TangentialProjector(u, e);
-  }
-  return out;
-}
 
 ConstraintValue EvaluateConstraint(const ProjectionProblem& problem, int row, const Vec3& a,
                                    bool hessian) {
@@ -106,7 +60,7 @@ ConstraintValue EvaluateConstraint(const ProjectionProblem& problem, int row, co
       d_hessian = (Mat3::Identity() - unit * unit.transpose()) / distance;
     }
   } else {
-    const CylinderDistance cd = CylinderDistanceDerivatives(y, *k.cylinder);
+    const geometry::DistanceDerivatives cd = geometry::SignedDistanceDerivatives(y, *k.shape);
     distance = cd.distance;
     d_gradient = cd.gradient;
     d_hessian = cd.hessian;
@@ -358,7 +312,7 @@ NominalCheck BuildProblem(const core::Model& model, const core::EpisodeState& st
       // adds negative curvature.
       const double d_lo = d0 - reach;
       double eig = d_lo > 0.0 ? 1.0 / d_lo : std::numeric_limits<double>::infinity();
-      if (!k.is_sphere()) eig = std::max(eig, 1.0 / k.cylinder->radius);
+      if (!k.is_sphere()) eig = std::max(eig, geometry::MaxSurfaceCurvature(*k.shape));
       k.curvature_bound = c * c * eig / k.scale;
       candidates.push_back({slack_a, k});
     }
@@ -392,11 +346,11 @@ NominalCheck BuildProblem(const core::Model& model, const core::EpisodeState& st
     CollisionConstraint k;
     k.entity = core::CollisionKind::kStructure;
     k.index = j;
-    k.cylinder = &components[j].shape;
+    k.shape = &components[j].shape;
     k.threshold = model.structure_threshold() + options.margin;
-    const CylinderDistance at_y0 = CylinderDistanceDerivatives(y0, *k.cylinder);
+    const geometry::DistanceDerivatives at_y0 = geometry::SignedDistanceDerivatives(y0, *k.shape);
     k.normal = at_y0.gradient;
-    consider(k, at_y0.distance, geometry::PointCylinderSignedDistance(ya, *k.cylinder));
+    consider(k, at_y0.distance, geometry::SignedDistance(ya, *k.shape));
   }
 
   // Most violated first; NaN slacks sort first so that they reach the solver's checks.

@@ -26,6 +26,7 @@
 
 #include "core/scenario.h"
 #include "core/state.h"
+#include "geometry/shape.h"
 
 #include <Eigen/Core>
 
@@ -42,7 +43,7 @@ struct CollisionConstraint {
   core::CollisionKind entity = core::CollisionKind::kNone;  ///< kUav, kNce or kStructure
   int index = -1;                         ///< UAV, NCE or component index
   Vec3 center = Vec3::Zero();             ///< spheres: predicted next centre of the entity, m
-  const geometry::Cylinder* cylinder = nullptr;  ///< structure components (owned by the model)
+  const geometry::Shape* shape = nullptr;  ///< structure components (owned by the model)
   double threshold = 0.0;  ///< T_k: required centre distance or signed distance, m
   Vec3 normal = Vec3::Zero();    ///< n_k: unit, from the entity towards y(0)
   Vec3 velocity = Vec3::Zero();  ///< u_k: entity velocity, m/s (components: 0)
@@ -50,7 +51,7 @@ struct CollisionConstraint {
   /// Upper bound on the largest eigenvalue of the scaled constraint's Hessian over all
   /// |ã| <= a_limit (+inf if the reachable positions touch the solid), 1/(m/s^2).
   double curvature_bound = 0.0;
-  bool is_sphere() const { return cylinder == nullptr; }
+  bool is_sphere() const { return shape == nullptr; }
 };
 
 /// The data of one projection; built by BuildProblem, read by every solver path.
@@ -83,20 +84,6 @@ struct ConstraintValue {
 /// row 2 + k collision constraint k. With `hessian == false` the Hessian is left zero.
 ConstraintValue EvaluateConstraint(const ProjectionProblem& problem, int row, const Vec3& a,
                                    bool hessian);
-
-/// Signed distance from a point to a capped cylinder (the kernel's closed form) with its exact
-/// gradient and Hessian with respect to the point. The distance is C^1 outside the solid; the
-/// Hessian jumps across the side/rim/cap boundaries and is the one-sided value there.
-///   side: d = rho - r,          H = t t^T / rho               (t: tangential unit vector)
-///   cap:  d = |a| - l/2,        H = 0
-///   rim:  d = |(ea, er)|,       H = m m^T / d + er / (d rho) t t^T  (m: in-plane, normal to n)
-/// Inside the solid the nearer of the cap plane and the side wall applies (cap: H = 0).
-struct CylinderDistance {
-  double distance = 0.0;      ///< m, negative inside
-  Vec3 gradient = Vec3::Zero();  ///< unit outward normal of the nearest feature
-  Mat3 hessian = Mat3::Zero();   ///< 1/m
-};
-CylinderDistance CylinderDistanceDerivatives(const Vec3& y, const geometry::Cylinder& cylinder);
 
 /// Scaled constraint values (m/s^2) down to -kFeasibilityTolerance count as satisfied: 5e-12 m
 /// of position, far inside the collision margin; only rounding at an active constraint.

@@ -147,7 +147,7 @@ TEST(FclSceneTest, SphereToStructureFindsTheDeepestOfSeveralOverlaps) {
   EXPECT_EQ(vp.components()[r.result.component].name, "frame_lower_x");
   EXPECT_NEAR(r.result.distance, -0.2, kFclTolerance);
   EXPECT_NEAR(PointCylinderSignedDistance(r.result.nearest_on_shape,
-                                          vp.components()[r.result.component].shape),
+                                          vp.components()[r.result.component].shape.cylinder),
               0.0, 1e-9);
 }
 
@@ -168,7 +168,7 @@ std::map<ContactKey, double> BruteForceContacts(const VertiportStructure& vp,
   };
   for (int i = 0; i < static_cast<int>(spheres.size()); ++i) {
     for (int k = 0; k < static_cast<int>(vp.components().size()); ++k) {
-      add({i, -1, k}, SphereCylinderDistance(spheres[i], vp.components()[k].shape, {false}).distance);
+      add({i, -1, k}, SphereCylinderDistance(spheres[i], vp.components()[k].shape.cylinder, {false}).distance);
     }
     for (int j = i + 1; j < static_cast<int>(spheres.size()); ++j) {
       add({i, j, -1}, SphereSphereDistance(spheres[i], spheres[j], {false}).distance);
@@ -202,7 +202,7 @@ TEST(FclSceneTest, MatchesBruteForceLoops) {
       ASSERT_NEAR(got.result.distance, expected.distance, kFclTolerance)
           << "round " << round << " sphere " << i << " at " << spheres[i].center.transpose();
       // The reported component is one at that distance (ties may pick either).
-      EXPECT_NEAR(SphereCylinderDistance(spheres[i], vp.components()[got.result.component].shape)
+      EXPECT_NEAR(SphereCylinderDistance(spheres[i], vp.components()[got.result.component].shape.cylinder)
                       .distance,
                   expected.distance, kFclTolerance);
       penetrating += expected.distance < 0;

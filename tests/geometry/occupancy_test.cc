@@ -43,10 +43,10 @@ const VertiportStructure& Vertiport() {
 /// below z = 0.
 const VertiportStructure& Oblique() {
   static const VertiportStructure structure = [] {
-    Component tilted{"tilted", "frame", {}};
-    tilted.shape = {Vec3(0.7, -0.3, 1.1), Vec3(1.0, 2.0, 3.0).normalized(), 0.15, 0.8};
-    Component low{"low", "pad", {}};
-    low.shape = {Vec3(-1.0, 0.5, -0.05), Vec3(1.0, 0.0, -0.2).normalized(), 0.1, 0.5};
+    Component tilted{"tilted", ComponentKind::kFrame, {}};
+    tilted.shape = Shape::Of({Vec3(0.7, -0.3, 1.1), Vec3(1.0, 2.0, 3.0).normalized(), 0.15, 0.8});
+    Component low{"low", ComponentKind::kPad, {}};
+    low.shape = Shape::Of({Vec3(-1.0, 0.5, -0.05), Vec3(1.0, 0.0, -0.2).normalized(), 0.1, 0.5});
     return VertiportStructure({tilted, low}, {}, {});
   }();
   return structure;
@@ -199,18 +199,18 @@ TEST_P(OccupancyTest, NoVoxelContainingInflatedStructureIsFree) {
   };
   for (const Component& comp : structure().components()) {
     for (int i = 0; i < 3000; ++i) {
-      check(PointNearSurface(comp.shape, rng.Uniform(0.0, inflate()), &rng));
-      check(PointNearSurface(comp.shape, inflate(), &rng));
-      check(PointNearSurface(comp.shape, 0.0, &rng));
+      check(PointNearSurface(comp.shape.cylinder, rng.Uniform(0.0, inflate()), &rng));
+      check(PointNearSurface(comp.shape.cylinder, inflate(), &rng));
+      check(PointNearSurface(comp.shape.cylinder, 0.0, &rng));
     }
     // Uniform over the inflated component's box, keeping points inside the inflated solid.
     Vec3 lo, hi;
-    CylinderBounds(comp.shape, &lo, &hi);
+    CylinderBounds(comp.shape.cylinder, &lo, &hi);
     lo -= Vec3::Constant(inflate());
     hi += Vec3::Constant(inflate());
     for (int kept = 0; kept < 3000;) {
       const Vec3 p = UniformIn(lo, hi, &rng);
-      if (PointCylinderSignedDistance(p, comp.shape) > inflate()) continue;
+      if (PointCylinderSignedDistance(p, comp.shape.cylinder) > inflate()) continue;
       check(p);
       ++kept;
     }

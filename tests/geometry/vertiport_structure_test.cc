@@ -30,21 +30,21 @@ TEST_F(VertiportFileTest, HasTheSpecComponentsPadsAndGrid) {
   ASSERT_EQ(vp_->pads().size(), 8u);
   ASSERT_EQ(vp_->region_points().size(), 16u);
   int pads = 0;
-  for (const Component& c : vp_->components()) pads += c.kind == "pad";
+  for (const Component& c : vp_->components()) pads += c.kind == ComponentKind::kPad;
   EXPECT_EQ(pads, 8);
 
   const Component& spine = vp_->components()[vp_->FindComponent("spine")];
-  EXPECT_EQ(spine.shape.center, Vec3(0, 0, 0.8));
-  EXPECT_EQ(spine.shape.radius, 0.1);
-  EXPECT_EQ(spine.shape.length, 1.6);
+  EXPECT_EQ(spine.shape.cylinder.center, Vec3(0, 0, 0.8));
+  EXPECT_EQ(spine.shape.cylinder.radius, 0.1);
+  EXPECT_EQ(spine.shape.cylinder.length, 1.6);
   const Component& frame = vp_->components()[vp_->FindComponent("frame_upper_y")];
-  EXPECT_EQ(frame.shape.axis, Vec3::UnitY());
+  EXPECT_EQ(frame.shape.cylinder.axis, Vec3::UnitY());
   EXPECT_EQ(vp_->FindComponent("no_such_component"), -1);
 
   // Landing points 0.5 m above each pad's top cap: z = 0.9 (lower) and 2.0 (upper).
   for (const LandingPad& pad : vp_->pads()) {
-    const Cylinder& c = vp_->components()[pad.component].shape;
-    EXPECT_EQ(vp_->components()[pad.component].kind, "pad");
+    const Cylinder& c = vp_->components()[pad.component].shape.cylinder;
+    EXPECT_EQ(vp_->components()[pad.component].kind, ComponentKind::kPad);
     EXPECT_NEAR(pad.landing_point.z() - (c.center.z() + c.half_length()), 0.5, kTol);
     EXPECT_NEAR((pad.landing_point - c.center).head<2>().norm(), 0.0, kTol);
     EXPECT_GT(vp_->PointDistance(pad.landing_point).signed_distance, 0.0);
@@ -211,6 +211,12 @@ TEST_F(VertiportConfigErrorTest, BadKindMissingFieldAndGridRange) {
   ExpectMessage(Broken(", radius: 0.1", ""), R"(components\[1\]\.radius: is required but missing)");
   ExpectMessage(Broken("grid_x: 4", "grid_x: 0"),
                 R"(region_a\.grid_x: value '0' must be in \[1, 1000\])");
+}
+
+TEST_F(VertiportConfigErrorTest, ShapeKeyDefaultsToCylinderAndRejectsUnknownShapes) {
+  EXPECT_NO_THROW(VertiportStructure::Load(Broken("kind: spine,", "kind: spine, shape: cylinder,")));
+  ExpectMessage(Broken("kind: spine,", "kind: spine, shape: torus,"),
+                R"(components\[1\]\.shape: value 'torus' must be one of cylinder)");
 }
 
 }  // namespace

@@ -17,7 +17,7 @@ using core::Vec3;
 // A point near the structure: on some component's surface, pushed out or in by up to 0.4 m.
 Vec3 NearStructurePoint(const core::Model& model, core::Rng* rng) {
   const auto& comps = model.structure().components();
-  const geometry::Cylinder& c = comps[rng->Below(static_cast<std::uint32_t>(comps.size()))].shape;
+  const geometry::Cylinder& c = comps[rng->Below(static_cast<std::uint32_t>(comps.size()))].shape.cylinder;
   const Vec3 u = c.axis.normalized();
   const Vec3 w = geometry::AnyPerpendicular(u);
   const Vec3 w2 = u.cross(w);

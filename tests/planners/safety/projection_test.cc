@@ -67,12 +67,12 @@ TEST(CylinderDistanceDerivatives, MatchKernelAndFiniteDifferences) {
     const geometry::Cylinder c = RandomCylinder(&rng);
     const int region = trial % 4;
     const Vec3 y = PointNear(c, region, &rng);
-    const CylinderDistance d = CylinderDistanceDerivatives(y, c);
+    const geometry::DistanceDerivatives d = geometry::CylinderDistanceDerivatives(y, c);
     EXPECT_EQ(d.distance, geometry::PointCylinderSignedDistance(y, c));
     for (int i = 0; i < 3; ++i) {
       const Vec3 dy = eps * Vec3::Unit(i);
-      const CylinderDistance lo = CylinderDistanceDerivatives(y - dy, c);
-      const CylinderDistance hi = CylinderDistanceDerivatives(y + dy, c);
+      const geometry::DistanceDerivatives lo = geometry::CylinderDistanceDerivatives(y - dy, c);
+      const geometry::DistanceDerivatives hi = geometry::CylinderDistanceDerivatives(y + dy, c);
       EXPECT_NEAR(d.gradient[i], (hi.distance - lo.distance) / (2 * eps), 1e-6)
           << "region " << region << " component " << i;
       const Vec3 column = (hi.gradient - lo.gradient) / (2 * eps);
@@ -112,13 +112,13 @@ ProjectionProblem MixedProblem(core::Rng* rng, double braking) {
 
 TEST(EvaluateConstraint, DerivativesMatchFiniteDifferences) {
   core::Rng rng(5);
-  static const geometry::Cylinder cylinder{Vec3(0.5, 0.2, 0.3), Vec3::UnitZ(), 0.2, 0.2};
+  static const geometry::Shape cylinder = geometry::Shape::Of({Vec3(0.5, 0.2, 0.3), Vec3::UnitZ(), 0.2, 0.2});
   const double eps = 1e-6;
   for (int trial = 0; trial < 200; ++trial) {
     ProjectionProblem p = MixedProblem(&rng, trial % 2 ? 0.5 : 0.0);
     CollisionConstraint c;
     c.entity = core::CollisionKind::kStructure;
-    c.cylinder = &cylinder;
+    c.shape = &cylinder;
     c.threshold = 0.2;
     c.normal = Vec3::UnitZ();
     c.scale = 0.01;

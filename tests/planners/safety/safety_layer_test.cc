@@ -106,7 +106,7 @@ void CheckRandomStates(const core::Model& model, SafetyConfig config, int* certi
     const int kind = trial % 3;
     Vec3 anchor;
     if (kind == 0) {
-      const geometry::Cylinder& c = components[rng.Below(components.size())].shape;
+      const geometry::Cylinder& c = components[rng.Below(components.size())].shape.cylinder;
       anchor = c.center + c.axis * rng.Uniform(-1, 1) * c.half_length();
       const Vec3 off = RandomInBall(&rng, 1.0).normalized();
       u.p = geometry::PointCylinderDistance(anchor + off, c).nearest_point +
