@@ -3,6 +3,7 @@
 add_library(vp_core
   scenario.cc
   simulator.cc
+  world_view.cc
   observation.cc
   vector_env.cc
   runner.cc

@@ -29,9 +29,9 @@ void Fill(Candidate* c, EntityType type, const Vec3& rel_p, const Vec3& rel_v, d
 
 }  // namespace
 
-void AppendAgentObservation(const Model& model, const EpisodeState& state, int uav,
+void AppendAgentObservation(const WorldView& world, const EpisodeState& state, int uav,
                             Observation* out, const ObservationOptions& options) {
-  const ScenarioConfig& c = model.config();
+  const ScenarioConfig& c = world.model().config();
   const double range = options.sensing_range > 0.0 ? options.sensing_range : c.sensing_range;
   const UavState& me = state.uavs[uav];
   if (out->entity_offset.empty()) out->entity_offset.push_back(0);
@@ -46,27 +46,22 @@ void AppendAgentObservation(const Model& model, const EpisodeState& state, int u
   thread_local std::vector<Candidate> candidates;
   candidates.clear();
   Candidate cand;
-  for (int j = 0; j < static_cast<int>(state.uavs.size()); ++j) {
-    const UavState& o = state.uavs[j];
-    if (j == uav || !o.active()) continue;
-    const double d = (o.p - me.p).norm() - 2.0 * c.uav_radius;
-    if (d > range) continue;
-    Fill(&cand, EntityType::kUav, o.p - me.p, o.v - me.v, c.uav_radius, Vec3::Zero(), 0.0, d);
+  auto consider = [&](const Entity& e) {
+    const double d = WorldView::SurfaceGap(e, WorldView::CentreDistance(e, me.p));
+    if (d > range) return;
+    if (e.is_sphere()) {
+      Fill(&cand, e.type, e.p - me.p, e.v - me.v, e.radius, Vec3::Zero(), 0.0, d);
+    } else {
+      const geometry::ShapeFeatures s = geometry::FeaturesOf(*e.shape);
+      Fill(&cand, e.type, s.center - me.p, -me.v, s.radius, s.axis, s.half_length, d);
+    }
     candidates.push_back(cand);
+  };
+  for (const Entity& e : world.uavs()) {
+    if (e.index != uav) consider(e);
   }
-  for (const NceState& o : state.nces) {
-    const double d = (o.p - me.p).norm() - c.uav_radius - c.nce_radius;
-    if (d > range) continue;
-    Fill(&cand, EntityType::kNce, o.p - me.p, o.v - me.v, c.nce_radius, Vec3::Zero(), 0.0, d);
-    candidates.push_back(cand);
-  }
-  for (const geometry::Component& comp : model.structure().components()) {
-    const double d = geometry::SignedDistance(me.p, comp.shape) - c.uav_radius;
-    if (d > range) continue;
-    const geometry::ShapeFeatures s = geometry::FeaturesOf(comp.shape);
-    Fill(&cand, EntityType::kStructure, s.center - me.p, -me.v, s.radius, s.axis, s.half_length, d);
-    candidates.push_back(cand);
-  }
+  for (const Entity& e : world.nces()) consider(e);
+  for (const Entity& e : world.structure()) consider(e);
   // Nearest first (ties by insertion order) so fixed-size encoders (NNO) take a prefix.
   std::stable_sort(candidates.begin(), candidates.end(),
                    [](const Candidate& a, const Candidate& b) { return a.distance < b.distance; });
@@ -75,11 +70,22 @@ void AppendAgentObservation(const Model& model, const EpisodeState& state, int u
   ++out->num_agents;
 }
 
+void AppendAgentObservation(const Model& model, const EpisodeState& state, int uav,
+                            Observation* out, const ObservationOptions& options) {
+  thread_local WorldView world;
+  world.Reset(model);
+  world.Update(state);
+  AppendAgentObservation(world, state, uav, out, options);
+}
+
 void BuildObservation(const Model& model, const EpisodeState& state, Observation* out,
                       const ObservationOptions& options) {
   out->Clear();
+  thread_local WorldView world;
+  world.Reset(model);
+  world.Update(state);
   for (int i = 0; i < static_cast<int>(state.uavs.size()); ++i) {
-    if (state.uavs[i].active()) AppendAgentObservation(model, state, i, out, options);
+    if (state.uavs[i].active()) AppendAgentObservation(world, state, i, out, options);
   }
 }
 

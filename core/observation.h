@@ -4,13 +4,12 @@
 /// sensing range, packed flat (CSR) so a batch goes to LibTorch without copies.
 
 #include "core/state.h"
+#include "core/world_view.h"
 
 #include <cstdint>
 #include <vector>
 
 namespace vp::core {
-
-enum class EntityType : std::uint8_t { kUav = 0, kNce = 1, kStructure = 2 };
 
 /// Ego features: [destination - p (3), p (3), v (3)], m and m/s, world frame.
 constexpr int kEgoFeatures = 9;
@@ -57,6 +56,9 @@ void BuildObservation(const Model& model, const EpisodeState& state, Observation
 
 /// Observation of one UAV appended to `out` as one more agent (for demos and tests).
 void AppendAgentObservation(const Model& model, const EpisodeState& state, int uav,
+                            Observation* out, const ObservationOptions& options = {});
+/// The same from a world view already updated to `state` (active UAVs).
+void AppendAgentObservation(const WorldView& world, const EpisodeState& state, int uav,
                             Observation* out, const ObservationOptions& options = {});
 
 }  // namespace vp::core

@@ -1,6 +1,7 @@
 #include "core/simulator.h"
 
 #include "core/base/config_reader.h"
+#include "core/world_view.h"
 
 #include <algorithm>
 #include <cmath>
@@ -201,10 +202,12 @@ void Step(const Model& model, const std::vector<Vec3>& actions, EpisodeState* st
   for (NceState& nce : state->nces) StepNce(model, &nce, &state->nce_rng);
   ++state->t;
 
-  // 3. Collisions at the new positions: per UAV the deepest one (smallest margin) counts.
-  const double thr_structure = model.structure_threshold();
-  const double thr_uav = model.uav_uav_threshold();
-  const double thr_nce = model.uav_nce_threshold();
+  // 3. Collisions at the new positions, against the world after the move (the UAVs active at
+  //    the start of the step, every NCE, the structure): per UAV the deepest one (smallest
+  //    margin) counts.
+  thread_local WorldView world;
+  world.Reset(model);
+  world.Update(*state, &result->was_active);
   // Scratch kept in the result would need more fields; a fixed-capacity local is enough.
   constexpr double kNoCollision = 1e300;
   double margin_buf[64];
@@ -222,24 +225,28 @@ void Step(const Model& model, const std::vector<Vec3>& actions, EpisodeState* st
       state->uavs[i].partner = with;
     }
   };
-  for (int i = 0; i < n; ++i) {
-    if (!result->was_active[i]) continue;
+  const std::vector<Entity>& uavs = world.uavs();
+  for (std::size_t a = 0; a < uavs.size(); ++a) {
+    const int i = uavs[a].index;
     UavState& u = state->uavs[i];
-    const geometry::StructureDistance sd = model.structure().PointDistance(u.p);
-    u.min_clearance = std::min(u.min_clearance, sd.signed_distance - c.uav_radius);
-    note(i, sd.signed_distance - thr_structure, CollisionKind::kStructure, sd.component);
-    for (int k = 0; k < static_cast<int>(state->nces.size()); ++k) {
-      const double d = (u.p - state->nces[k].p).norm();
-      u.min_clearance = std::min(u.min_clearance, d - c.uav_radius - c.nce_radius);
-      note(i, d - thr_nce, CollisionKind::kNce, k);
+    double sd = 0.0;
+    if (const Entity* s = world.NearestStructure(u.p, &sd)) {
+      u.min_clearance = std::min(u.min_clearance, WorldView::SurfaceGap(*s, sd));
+      note(i, sd - s->threshold, CollisionKind::kStructure, s->index);
     }
-    for (int j = i + 1; j < n; ++j) {
-      if (!result->was_active[j]) continue;
-      const double d = (u.p - state->uavs[j].p).norm();
-      u.min_clearance = std::min(u.min_clearance, d - 2.0 * c.uav_radius);
-      state->uavs[j].min_clearance = std::min(state->uavs[j].min_clearance, d - 2.0 * c.uav_radius);
-      note(i, d - thr_uav, CollisionKind::kUav, j);
-      note(j, d - thr_uav, CollisionKind::kUav, i);
+    for (const Entity& o : world.nces()) {
+      const double d = WorldView::CentreDistance(o, u.p);
+      u.min_clearance = std::min(u.min_clearance, WorldView::SurfaceGap(o, d));
+      note(i, d - o.threshold, CollisionKind::kNce, o.index);
+    }
+    for (std::size_t b = a + 1; b < uavs.size(); ++b) {
+      const Entity& o = uavs[b];
+      const double d = WorldView::CentreDistance(o, u.p);
+      const double gap = WorldView::SurfaceGap(o, d);
+      u.min_clearance = std::min(u.min_clearance, gap);
+      state->uavs[o.index].min_clearance = std::min(state->uavs[o.index].min_clearance, gap);
+      note(i, d - o.threshold, CollisionKind::kUav, o.index);
+      note(o.index, d - o.threshold, CollisionKind::kUav, i);
     }
   }
 

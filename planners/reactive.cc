@@ -1,5 +1,7 @@
 #include "planners/reactive.h"
 
+#include "core/world_view.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -99,7 +101,9 @@ Vec3 PotentialController::CurrentTarget(const core::Model& model, const core::Ua
 void PotentialController::Act(const core::Model& model, const core::EpisodeState& state,
                               const core::Observation*, std::vector<Vec3>* actions) {
   const core::ScenarioConfig& c = model.config();
-  const auto& components = model.structure().components();
+  thread_local core::WorldView world;
+  world.Reset(model);
+  world.Update(state);
   for (std::size_t i = 0; i < state.uavs.size(); ++i) {
     const core::UavState& u = state.uavs[i];
     if (!u.active()) continue;
@@ -119,21 +123,20 @@ void PotentialController::Act(const core::Model& model, const core::EpisodeState
         v_des += sideways * w * Vec3(-dir.y(), dir.x(), 0.0);
       }
     };
-    for (std::size_t j = 0; j < state.uavs.size(); ++j) {
-      const core::UavState& o = state.uavs[j];
-      if (j == i || !o.active()) continue;
+    for (const core::Entity& o : world.uavs()) {
+      if (o.index == static_cast<int>(i)) continue;
       const Vec3 away = u.p - o.p;
-      repel(away, away.norm() - 2.0 * c.uav_radius - c.delta, config_.uav_influence,
+      repel(away, core::WorldView::SurfaceGap(o, away.norm()) - c.delta, config_.uav_influence,
             config_.tangential_ratio);
     }
-    for (const core::NceState& o : state.nces) {
+    for (const core::Entity& o : world.nces()) {
       const Vec3 predicted = o.p + 1.0 * o.v;
       const Vec3 away = u.p - predicted;
-      repel(away, away.norm() - c.uav_radius - c.nce_radius - c.delta, config_.nce_influence, 0.0);
+      repel(away, core::WorldView::SurfaceGap(o, away.norm()) - c.delta, config_.nce_influence, 0.0);
     }
-    for (const auto& comp : components) {
-      const geometry::SurfacePoint r = geometry::NearestSurfacePoint(u.p, comp.shape);
-      const double d = r.signed_distance - c.uav_radius - c.delta;
+    for (const core::Entity& o : world.structure()) {
+      const geometry::SurfacePoint r = geometry::NearestSurfacePoint(u.p, *o.shape);
+      const double d = core::WorldView::SurfaceGap(o, r.signed_distance) - c.delta;
       if (d >= config_.structure_influence) continue;
       Vec3 away = u.p - r.nearest_point;
       if (r.signed_distance < 0.0) away = -away;

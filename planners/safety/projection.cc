@@ -1,6 +1,7 @@
 #include "planners/safety/projection.h"
 
 #include "core/simulator.h"
+#include "core/world_view.h"
 #include "geometry/closed_form.h"
 
 #include <Eigen/LU>
@@ -318,36 +319,30 @@ NominalCheck BuildProblem(const core::Model& model, const core::EpisodeState& st
     }
   };
 
-  for (int j = 0; j < static_cast<int>(state.uavs.size()); ++j) {
-    const core::UavState& o = state.uavs[j];
-    if (j == uav || !o.active()) continue;
+  thread_local core::WorldView world;
+  world.Reset(model);
+  world.Update(state);
+  // Spheres: the next centre predicted at constant velocity.
+  auto sphere = [&](const core::Entity& o, core::CollisionKind kind) {
     CollisionConstraint k;
-    k.entity = core::CollisionKind::kUav;
-    k.index = j;
-    k.center = o.p + cfg.dt * o.v;  // constant-velocity prediction
-    k.velocity = o.v;
-    k.threshold = model.uav_uav_threshold() + options.margin;
-    k.normal = (y0 - k.center).normalized();
-    consider(k, (y0 - k.center).norm(), (ya - k.center).norm());
-  }
-  for (int j = 0; j < static_cast<int>(state.nces.size()); ++j) {
-    const core::NceState& o = state.nces[j];
-    CollisionConstraint k;
-    k.entity = core::CollisionKind::kNce;
-    k.index = j;
+    k.entity = kind;
+    k.index = o.index;
     k.center = o.p + cfg.dt * o.v;
     k.velocity = o.v;
-    k.threshold = model.uav_nce_threshold() + options.margin;
+    k.threshold = o.threshold + options.margin;
     k.normal = (y0 - k.center).normalized();
     consider(k, (y0 - k.center).norm(), (ya - k.center).norm());
+  };
+  for (const core::Entity& o : world.uavs()) {
+    if (o.index != uav) sphere(o, core::CollisionKind::kUav);
   }
-  const auto& components = model.structure().components();
-  for (int j = 0; j < static_cast<int>(components.size()); ++j) {
+  for (const core::Entity& o : world.nces()) sphere(o, core::CollisionKind::kNce);
+  for (const core::Entity& o : world.structure()) {
     CollisionConstraint k;
     k.entity = core::CollisionKind::kStructure;
-    k.index = j;
-    k.shape = &components[j].shape;
-    k.threshold = model.structure_threshold() + options.margin;
+    k.index = o.index;
+    k.shape = o.shape;
+    k.threshold = o.threshold + options.margin;
     const geometry::DistanceDerivatives at_y0 = geometry::SignedDistanceDerivatives(y0, *k.shape);
     k.normal = at_y0.gradient;
     consider(k, at_y0.distance, geometry::SignedDistance(ya, *k.shape));
@@ -372,15 +367,19 @@ bool ActionIsSafe(const core::Model& model, const core::EpisodeState& state, int
   if (!((self.v + cfg.dt * action).norm() <= cfg.v_max * (1.0 + kLimitTolerance))) return false;
   // The simulator's own step, not the solver's model of it.
   const Vec3 y = core::IntegrateUav(cfg, self.p, self.v, action).p_next;
-  for (int j = 0; j < static_cast<int>(state.uavs.size()); ++j) {
-    const core::UavState& o = state.uavs[j];
-    if (j == uav || !o.active()) continue;
-    if (!((y - (o.p + cfg.dt * o.v)).norm() > model.uav_uav_threshold())) return false;
+  thread_local core::WorldView world;
+  world.Reset(model);
+  world.Update(state);
+  for (const core::Entity& o : world.uavs()) {
+    if (o.index == uav) continue;
+    if (!((y - (o.p + cfg.dt * o.v)).norm() > o.threshold)) return false;
   }
-  for (const core::NceState& o : state.nces) {
-    if (!((y - (o.p + cfg.dt * o.v)).norm() > model.uav_nce_threshold())) return false;
+  for (const core::Entity& o : world.nces()) {
+    if (!((y - (o.p + cfg.dt * o.v)).norm() > o.threshold)) return false;
   }
-  return model.structure().PointDistance(y).signed_distance > model.structure_threshold();
+  double sd = 0.0;
+  const core::Entity* nearest = world.NearestStructure(y, &sd);
+  return sd > (nearest ? nearest->threshold : model.structure_threshold());
 }
 
 }  // namespace vp::safety
