@@ -1,21 +1,45 @@
 #include "apps/controller_factory.h"
 
-#include "core/base/config_reader.h"
 #include "planners/controller_factory.h"
+#include "planners/safety/safety_layer.h"
 #ifdef VP_WITH_LEARNING
 #include "learning/learned_controller.h"
 #endif
 
 namespace vp::apps {
 
-std::unique_ptr<core::Controller> MakeController(const std::string& name, const core::Model& model) {
-  if (auto c = planners::MakeClassicalController(name, model)) return c;
+const core::ControllerRegistry& Controllers() {
+  static const core::ControllerRegistry registry = [] {
+    core::ControllerRegistry r;
+    planners::AddClassicalControllers(&r);
 #ifdef VP_WITH_LEARNING
-  if (auto c = learning::MakeLearnedController(name)) return c;
+    learning::AddLearnedControllers(&r);
 #endif
-  throw io::ConfigError("--controller: unknown controller '" + name +
-                        "' (known: straight, potential, ompl:<RRT|SST|KPIECE1|EST|PDST>, "
-                        "dream:<policy file>, nno:<policy file>)");
+    return r;
+  }();
+  return registry;
+}
+
+std::unique_ptr<core::Controller> MakeController(const std::string& name, const core::Model& model) {
+  return Controllers().Make(name, model);
+}
+
+void AddSafetyOptions(CLI::App* app, SafetyOptions* options, const std::string& flag) {
+  app->add_option(flag, options->layer, "safety layer around the controller")
+      ->check(CLI::IsMember({"none", "ipopt"}))
+      ->capture_default_str();
+  app->add_option(flag + "-fallback", options->fallback,
+                  "with " + flag + " ipopt: action when no safe one is found")
+      ->check(CLI::IsMember({"nominal", "brake"}))
+      ->capture_default_str();
+}
+
+std::unique_ptr<core::Controller> ApplySafety(std::unique_ptr<core::Controller> controller,
+                                              const SafetyOptions& options) {
+  if (options.layer != "ipopt") return controller;
+  safety::SafetyConfig config;
+  config.fallback = safety::ParseFallbackMode(options.fallback);
+  return std::make_unique<safety::SafetyLayer>(std::move(controller), config);
 }
 
 }  // namespace vp::apps

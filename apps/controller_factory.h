@@ -1,15 +1,35 @@
 #pragma once
-/// Every controller of the testbed by command-line name (SPEC section 7): classical ones from
-/// planners/, learned ones from learning/ (when built).
+/// Every controller of the testbed by command-line name (SPEC section 7), from one registry
+/// (core/controller_registry.h): classical ones from planners/, learned ones from learning/
+/// (when built). The safety layer is a decorator that every command applies the same way.
 
 #include "core/controller.h"
+#include "core/controller_registry.h"
+
+#include <CLI/CLI.hpp>
 
 #include <memory>
 #include <string>
 
 namespace vp::apps {
 
+/// The registry of every controller family this binary has.
+const core::ControllerRegistry& Controllers();
+
 /// Throws io::ConfigError listing the known names if `name` is not one.
 std::unique_ptr<core::Controller> MakeController(const std::string& name, const core::Model& model);
+
+/// The safety decorator's command-line settings.
+struct SafetyOptions {
+  std::string layer = "none";        ///< "none" or "ipopt"
+  std::string fallback = "nominal";  ///< with ipopt: "nominal" or "brake"
+};
+
+/// Adds `<flag>` (none|ipopt) and `<flag>-fallback` (nominal|brake) to `app`.
+void AddSafetyOptions(CLI::App* app, SafetyOptions* options, const std::string& flag = "--safety");
+
+/// `controller` wrapped in the safety layer if `options` ask for one, else unchanged.
+std::unique_ptr<core::Controller> ApplySafety(std::unique_ptr<core::Controller> controller,
+                                              const SafetyOptions& options);
 
 }  // namespace vp::apps

@@ -19,10 +19,12 @@ void RegisterDemos(CLI::App* root, CommandList* commands) {
     std::string controller, scenario, out;
     std::int64_t episodes = 100;
     std::uint64_t seed = 1;
+    SafetyOptions safety;
   };
   auto args = std::make_shared<Args>();
   CLI::App* app = root->add_subcommand("demos", "Record expert demonstrations for behaviour cloning");
-  app->add_option("--controller", args->controller, "expert controller, e.g. ompl:SST or potential")->required();
+  app->add_option("--controller", args->controller, "expert controller: " + Controllers().Usages(" | "))->required();
+  AddSafetyOptions(app, &args->safety);
   app->add_option("--scenario", args->scenario, "scenario file")->required();
   app->add_option("--episodes", args->episodes, "episodes to fly")->capture_default_str();
   app->add_option("--seed", args->seed, "episode seed")->capture_default_str();
@@ -32,7 +34,8 @@ void RegisterDemos(CLI::App* root, CommandList* commands) {
       throw io::ConfigError("--episodes: value " + std::to_string(args->episodes) + " must be > 0");
     }
     const core::Model model = core::Model::Load(args->scenario);
-    std::unique_ptr<core::Controller> controller = MakeController(args->controller, model);
+    std::unique_ptr<core::Controller> controller =
+        ApplySafety(MakeController(args->controller, model), args->safety);
     const auto parent = std::filesystem::path(args->out).parent_path();
     if (!parent.empty()) io::EnsureWritableDirectory(parent.string());
     core::DemonstrationRecorder recorder;

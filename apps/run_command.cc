@@ -8,7 +8,6 @@
 #include "core/metrics.h"
 #include "core/runner.h"
 #include "core/trajectory_recorder.h"
-#include "planners/safety/safety_layer.h"
 
 #include <nlohmann/json.hpp>
 #include <unistd.h>
@@ -25,8 +24,7 @@ namespace {
 struct RunArgs {
   std::string scenario;
   std::string controller;
-  std::string safety = "none";
-  std::string safety_fallback = "nominal";
+  SafetyOptions safety;
   std::int64_t episodes = 100;
   std::uint64_t seed = 0;
   bool seed_given = false;
@@ -89,12 +87,8 @@ int Run(const RunArgs& args) {
     throw io::ConfigError("--episodes: value " + std::to_string(args.episodes) + " must be > 0");
   }
   const core::Model model = core::Model::Load(args.scenario);
-  std::unique_ptr<core::Controller> controller = MakeController(args.controller, model);
-  if (args.safety == "ipopt") {
-    safety::SafetyConfig safety_config;
-    safety_config.fallback = safety::ParseFallbackMode(args.safety_fallback);
-    controller = std::make_unique<safety::SafetyLayer>(std::move(controller), safety_config);
-  }
+  std::unique_ptr<core::Controller> controller =
+      ApplySafety(MakeController(args.controller, model), args.safety);
   io::EnsureWritableDirectory(args.out);
 
   std::unique_ptr<core::TrajectoryRecorder> recorder;
@@ -115,7 +109,7 @@ int Run(const RunArgs& args) {
   const core::RunSummary summary = core::Summarise(run);
   nlohmann::json j;
   j["controller"] = controller->name();
-  j["safety"] = args.safety;
+  j["safety"] = args.safety.layer;
   j["scenario"] = model.config().name;
   j["scenario_file"] = args.scenario;
   j["seed"] = options.seed;
@@ -135,7 +129,7 @@ int Run(const RunArgs& args) {
   std::cout << core::FormatSummaryTable(
       summary, run,
       controller->name() + " on " + model.config().name + ": " + std::to_string(args.episodes) +
-          " episodes, seed " + std::to_string(options.seed) + ", safety " + args.safety);
+          " episodes, seed " + std::to_string(options.seed) + ", safety " + args.safety.layer);
   std::cout << "wrote " << args.out << "/summary.json, " << args.out << "/episodes.csv"
             << (args.record ? ", " + args.out + "/trajectories/" : "") << "\n";
   return 0;
@@ -147,15 +141,8 @@ void RegisterRun(CLI::App* root, CommandList* commands) {
   auto args = std::make_shared<RunArgs>();
   CLI::App* app = root->add_subcommand("run", "Fly a controller through seeded episodes");
   app->add_option("--scenario", args->scenario, "scenario file")->required();
-  app->add_option("--controller", args->controller,
-                  "straight | potential | ompl:<RRT|SST|KPIECE1|EST|PDST>")->required();
-  app->add_option("--safety", args->safety, "safety layer")
-      ->check(CLI::IsMember({"none", "ipopt"}))
-      ->capture_default_str();
-  app->add_option("--safety-fallback", args->safety_fallback,
-                  "with --safety ipopt: action when no safe one is found")
-      ->check(CLI::IsMember({"nominal", "brake"}))
-      ->capture_default_str();
+  app->add_option("--controller", args->controller, Controllers().Usages(" | "))->required();
+  AddSafetyOptions(app, &args->safety);
   app->add_option("--episodes", args->episodes, "number of episodes")->capture_default_str();
   app->add_option("--seed", args->seed, "episode seed (default: the scenario's)")
       ->each([args](const std::string&) { args->seed_given = true; });

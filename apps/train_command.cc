@@ -19,6 +19,7 @@ void RegisterTrain(CLI::App* root, CommandList* commands) {
     std::string algo = "dream";
     std::string config;
     std::string expert;
+    SafetyOptions expert_safety;
     learning::TrainRequest request;
   };
   auto args = std::make_shared<Args>();
@@ -31,7 +32,9 @@ void RegisterTrain(CLI::App* root, CommandList* commands) {
   app->add_option("--config", args->config, "training config YAML (default: Table I values)");
   app->add_flag("--resume", args->request.resume, "continue from OUT/checkpoint");
   app->add_option("--bc", args->request.bc_demos, "demonstrations file for a behaviour-cloning warm start");
-  app->add_option("--expert", args->expert, "expert controller for DAgger rounds (config dagger_rounds)");
+  app->add_option("--expert", args->expert,
+                  "expert controller for DAgger rounds (config dagger_rounds): " + Controllers().Usages(" | "));
+  AddSafetyOptions(app, &args->expert_safety, "--expert-safety");
   commands->push_back({app, [args]() {
     learning::TrainConfig config;
     if (!args->config.empty()) config = learning::LoadTrainConfig(args->config);
@@ -45,7 +48,7 @@ void RegisterTrain(CLI::App* root, CommandList* commands) {
     std::unique_ptr<core::Controller> expert;
     if (!args->expert.empty()) {
       expert_model = std::make_unique<core::Model>(core::Model::Load(args->request.scenario));
-      expert = MakeController(args->expert, *expert_model);
+      expert = ApplySafety(MakeController(args->expert, *expert_model), args->expert_safety);
       args->request.expert = expert.get();
     }
     const learning::TrainOutcome out = learning::Train(config, args->request);

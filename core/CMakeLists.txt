@@ -7,6 +7,7 @@ add_library(vp_core
   observation.cc
   vector_env.cc
   runner.cc
+  controller_registry.cc
   metrics.cc
   trajectory_recorder.cc
   demonstrations.cc)

@@ -80,4 +80,10 @@ std::unique_ptr<core::Controller> MakeLearnedController(const std::string& name,
   return std::make_unique<LearnedController>(name, std::move(net));
 }
 
+void AddLearnedControllers(core::ControllerRegistry* registry) {
+  auto make = [](const std::string& name, const core::Model&) { return MakeLearnedController(name); };
+  registry->Add({"dream:", "dream:<policy file>", "DeepSet PPO policy (DREAM) from a policy file", make});
+  registry->Add({"nno:", "nno:<policy file>", "nearest-neighbour-observation PPO policy (NNO)", make});
+}
+
 }  // namespace vp::learning

@@ -4,6 +4,7 @@
 /// in this header.
 
 #include "core/controller.h"
+#include "core/controller_registry.h"
 
 #include <memory>
 #include <string>
@@ -14,5 +15,8 @@ namespace vp::learning {
 /// io::ConfigError if the file is missing, of the other kind, or built for other observation
 /// sizes. `threads`: LibTorch intra-op threads for inference.
 std::unique_ptr<core::Controller> MakeLearnedController(const std::string& name, int threads = 1);
+
+/// Adds "dream:<policy file>" and "nno:<policy file>" to `registry` (1 inference thread).
+void AddLearnedControllers(core::ControllerRegistry* registry);
 
 }  // namespace vp::learning

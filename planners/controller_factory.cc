@@ -6,15 +6,33 @@
 
 namespace vp::planners {
 
+void AddClassicalControllers(core::ControllerRegistry* registry) {
+  registry->Add({"straight", "straight", "straight line to the destination, no avoidance",
+                 [](const std::string&, const core::Model&) -> std::unique_ptr<core::Controller> {
+                   return std::make_unique<StraightController>();
+                 }});
+  registry->Add({"potential", "potential",
+                 "potential field with a side approach to the lower pads (the DAgger expert)",
+                 [](const std::string&, const core::Model&) -> std::unique_ptr<core::Controller> {
+                   return std::make_unique<PotentialController>();
+                 }});
+  // ParseOmplControllerName throws io::ConfigError listing the valid planners for an unknown one.
+  std::string planners;
+  for (const std::string& p : KnownOmplPlanners()) planners += (planners.empty() ? "" : "|") + p;
+  registry->Add({"ompl:", "ompl:<" + planners + ">",
+                 "OMPL kinodynamic planner; ,key=value suffixes set OmplConfig fields "
+                 "(e.g. ompl:SST,max_iterations=3000)",
+                 [](const std::string& name, const core::Model& model) -> std::unique_ptr<core::Controller> {
+                   return std::make_unique<OmplController>(model, name, ParseOmplControllerName(name));
+                 }});
+}
+
 std::unique_ptr<core::Controller> MakeClassicalController(const std::string& name,
                                                           const core::Model& model) {
-  if (name == "straight") return std::make_unique<StraightController>();
-  if (name == "potential") return std::make_unique<PotentialController>();
-  // Throws io::ConfigError listing the valid planners for an unknown one.
-  if (name.rfind("ompl:", 0) == 0) {
-    return std::make_unique<OmplController>(model, name, ParseOmplControllerName(name));
-  }
-  return nullptr;
+  core::ControllerRegistry registry;
+  AddClassicalControllers(&registry);
+  const core::ControllerSpec* spec = registry.Find(name);
+  return spec ? spec->make(name, model) : nullptr;
 }
 
 }  // namespace vp::planners

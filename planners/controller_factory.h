@@ -2,14 +2,17 @@
 /// Classical controllers by command-line name.
 
 #include "core/controller.h"
+#include "core/controller_registry.h"
 
 #include <memory>
 #include <string>
 
 namespace vp::planners {
 
-/// "straight", "potential" (and, with the OMPL issue, "ompl:<PLANNER>"); null if the name is
-/// not a classical controller.
+/// Adds "straight", "potential" and "ompl:<PLANNER>[,key=value...]" to `registry`.
+void AddClassicalControllers(core::ControllerRegistry* registry);
+
+/// The classical controller `name`, or null if the name is not a classical controller.
 std::unique_ptr<core::Controller> MakeClassicalController(const std::string& name,
                                                           const core::Model& model);
 
