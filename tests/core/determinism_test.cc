@@ -8,6 +8,7 @@
 #include "test_world.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstring>
@@ -104,7 +105,7 @@ TEST(DeterminismTest, EpisodeDoesNotDependOnWhatRanBefore) {
   for (std::size_t k = 0; k < a.nces.size(); ++k) EXPECT_EQ(a.nces[k].p, b.nces[k].p);
 }
 
-TEST(DeterminismTest, VectorEnvPlaysTheSameEpisodesAsSingleRuns) {
+TEST(DeterminismTest, VectorEnvStartsTheSameEpisodesAsSingleRunsAndAutoResets) {
   const Model model = testing::PaperModel();
   VectorEnv venv(model, 21, 3);
   for (int e = 0; e < 3; ++e) {
@@ -122,7 +123,8 @@ TEST(DeterminismTest, VectorEnvPlaysTheSameEpisodesAsSingleRuns) {
 
 TEST(DeterminismTest, RecordedTrajectoriesAreByteIdentical) {
   const Model model = testing::PaperModel();
-  const auto dir = std::filesystem::temp_directory_path() / "vp_det_test";
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("vp_det_test." + std::to_string(::getpid()));  // parallel ctest runs
   std::filesystem::remove_all(dir);
   std::string contents[2];
   for (int run = 0; run < 2; ++run) {

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numeric>
+#include <unistd.h>
 
 namespace vp::learning {
 namespace {
@@ -336,7 +337,7 @@ TEST_F(TrainingTest, BehaviourCloningFitsTheDemonstrations) {
 }
 
 TEST(TrainConfigTest, BadValuesAreRefusedWithFieldAndValue) {
-  const auto path = fs::temp_directory_path() / "vp_bad_train.yaml";
+  const auto path = fs::temp_directory_path() / ("vp_bad_train." + std::to_string(::getpid()) + ".yaml");
   std::ofstream(path) << "gamma: 1.5\n";
   EXPECT_THROW(LoadTrainConfig(path.string()), io::ConfigError);
   std::ofstream(path) << "minibach: 64\n";
