@@ -1,5 +1,7 @@
 #include "planners/ompl_controller.h"
 
+#include "core/world_view.h"
+
 #include "core/metrics.h"
 #include "core/base/rng.h"
 
@@ -46,12 +48,14 @@ void OmplController::BeginEpisode(const core::Model& model, const core::EpisodeS
   // scenario's NCE speed, until the first observed velocity replaces the prediction.
   const core::ScenarioConfig& c = model.config();
   nce_predictions_.clear();
-  for (const core::NceState& nce : state.nces) {
+  core::WorldView world(model);
+  world.Update(state);
+  for (const core::Entity& nce : world.nces()) {
     MovingSphere s;
     s.p0 = nce.p;
     s.v0 = nce.v;
     s.origin_step = state.t;
-    s.threshold = model.uav_nce_threshold();
+    s.threshold = nce.threshold;
     s.margin = config_.nce_margin;
     s.inflation_rate = nce.v.isZero() ? std::max(config_.nce_inflation_rate, c.nce_speed) : config_.nce_inflation_rate;
     s.inflation_max = config_.nce_inflation_max;
@@ -95,9 +99,12 @@ bool OmplController::UpdatePredictions(const core::EpisodeState& state) {
 DynamicObstacles OmplController::ObstaclesFor(int uav, const core::EpisodeState& state) const {
   const core::ScenarioConfig& c = model_->config();
   DynamicObstacles o;
-  for (int j = 0; j < static_cast<int>(state.uavs.size()); ++j) {
-    const core::UavState& other = state.uavs[j];
-    if (j == uav || !other.active()) continue;
+  thread_local core::WorldView world;
+  world.Reset(*model_);
+  world.Update(state);
+  for (const core::Entity& other : world.uavs()) {
+    const int j = other.index;
+    if (j == uav) continue;
     if (!tracks_[j].plan.empty()) {
       o.uav_plans.push_back(&tracks_[j].plan);
       continue;
@@ -107,7 +114,7 @@ DynamicObstacles OmplController::ObstaclesFor(int uav, const core::EpisodeState&
     MovingSphere s;
     s.p0 = other.p + 0.5 * stop;
     s.origin_step = state.t;
-    s.threshold = model_->uav_uav_threshold() + 0.5 * stop.norm();
+    s.threshold = other.threshold + 0.5 * stop.norm();
     s.margin = config_.uav_margin;
     if (config_.fallback == "potential") {
       s.inflation_rate = kFallbackInflationRate;

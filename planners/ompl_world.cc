@@ -42,7 +42,7 @@ geometry::OccupancyOptions CheckerOccupancyOptions(const core::Model& model, con
 SpaceTimeChecker::SpaceTimeChecker(const core::Model& model,
                                    const geometry::StructureOccupancy& occupancy,
                                    const Margins& margins)
-    : model_(&model), occupancy_(&occupancy), margins_(margins) {
+    : model_(&model), occupancy_(&occupancy), margins_(margins), world_(model) {
   // The pre-check is only sound if a free voxel is beyond the largest margin ever applied.
   assert(occupancy.options().inflate >= model.structure_threshold() + margins.structure);
 }
@@ -64,7 +64,9 @@ bool SpaceTimeChecker::InAirspace(const Vec3& p) const {
 
 bool SpaceTimeChecker::StructureValid(const Vec3& p, double margin) const {
   if (!occupancy_->IsOccupied(p)) return true;
-  return model_->structure().PointDistance(p).signed_distance > model_->structure_threshold() + margin;
+  double sd = 0.0;
+  const core::Entity* nearest = world_.NearestStructure(p, &sd);
+  return sd > (nearest ? nearest->threshold : model_->structure_threshold()) + margin;
 }
 
 bool SpaceTimeChecker::IsValid(const Vec3& p, int step, const DynamicObstacles& obstacles,
@@ -98,7 +100,9 @@ int SpaceTimeChecker::FirstConflict(const Trajectory& plan, int from_step,
 
 double SpaceTimeChecker::Clearance(const Vec3& p, int step, const DynamicObstacles& obstacles) const {
   const core::ScenarioConfig& c = model_->config();
-  double gap = model_->structure().PointDistance(p).signed_distance - c.uav_radius;
+  double sd = 0.0;
+  const core::Entity* nearest = world_.NearestStructure(p, &sd);
+  double gap = nearest ? core::WorldView::SurfaceGap(*nearest, sd) : sd - c.uav_radius;
   for (const Trajectory* plan : obstacles.uav_plans) {
     if (plan->empty() || (step > plan->end_step() && plan->reaches_goal)) continue;
     gap = std::min(gap, (p - plan->p[plan->Index(step)]).norm() - 2.0 * c.uav_radius);

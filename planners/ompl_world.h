@@ -7,6 +7,7 @@
 
 #include "core/scenario.h"
 #include "core/state.h"
+#include "core/world_view.h"
 #include "geometry/occupancy.h"
 
 #include <vector>
@@ -102,6 +103,7 @@ class SpaceTimeChecker {
   const core::Model* model_;
   const geometry::StructureOccupancy* occupancy_;
   Margins margins_;
+  core::WorldView world_;  ///< the structure entities (the checker never updates moving ones)
 };
 
 /// Occupancy options for a SpaceTimeChecker with these margins (inflation r + delta + margin).
