@@ -3,12 +3,14 @@
 add_library(vp_core
   scenario.cc
   simulator.cc
+  world_view.cc
   observation.cc
   vector_env.cc
   runner.cc
+  controller_registry.cc
   metrics.cc
   trajectory_recorder.cc
   demonstrations.cc)
 add_library(vp::core ALIAS vp_core)
 target_include_directories(vp_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
-target_link_libraries(vp_core PUBLIC vp::geometry vp::io nlohmann_json::nlohmann_json)
+target_link_libraries(vp_core PUBLIC vp::geometry vp::base nlohmann_json::nlohmann_json)

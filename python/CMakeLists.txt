@@ -20,7 +20,7 @@ endif()
 message(STATUS "python: building the vertiport module for ${Python_EXECUTABLE} into ${VP_PYTHON_DIR}")
 
 # The module is a shared object: the static libraries it links must be position independent.
-set_property(TARGET vp_io vp_geometry vp_core vp_planners PROPERTY POSITION_INDEPENDENT_CODE ON)
+set_property(TARGET vp_base vp_geometry vp_core vp_planners PROPERTY POSITION_INDEPENDENT_CODE ON)
 set(module_libs vp::core vp::planners)
 if(TARGET vp::safety)
   set_property(TARGET vp_safety PROPERTY POSITION_INDEPENDENT_CODE ON)

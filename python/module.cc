@@ -2,7 +2,7 @@
 // The Python package (python/vertiport/) builds ParallelEnv, VectorEnv, spaces and the
 // evaluation loop on top of the classes bound here.
 
-#include "core/io/config_reader.h"
+#include "core/base/config_reader.h"
 #include "core/metrics.h"
 #include "core/runner.h"
 #include "core/simulator.h"
@@ -468,10 +468,8 @@ class ControllerBinding {
   py::array_t<double> Act(const Env& env) {
     RequireSameModel(env, model_, "controller.act");
     if (tracker_.NewEpisode(env)) controller_->BeginEpisode(*model_, env.state());
-    const bool wants_obs = controller_->needs_observation();
-    if (wants_obs) core::BuildObservation(*model_, env.state(), &observation_);
     for (core::Vec3& a : actions_) a.setZero();
-    controller_->Act(*model_, env.state(), wants_obs ? &observation_ : nullptr, &actions_);
+    controller_->Act(*model_, env.state(), nullptr, &actions_);
     return Vec3Rows(actions_);
   }
 
@@ -667,11 +665,13 @@ PYBIND11_MODULE(_vertiport, m) {
         for (const auto& c : model.structure().components()) {
           py::dict d;
           d["name"] = c.name;
-          d["kind"] = c.kind;
-          d["center"] = py::make_tuple(c.shape.center.x(), c.shape.center.y(), c.shape.center.z());
-          d["axis"] = py::make_tuple(c.shape.axis.x(), c.shape.axis.y(), c.shape.axis.z());
-          d["radius"] = c.shape.radius;
-          d["half_length"] = c.shape.half_length();
+          d["kind"] = vp::geometry::ToString(c.kind);
+          d["shape"] = vp::geometry::ToString(c.shape.kind);
+          const vp::geometry::Cylinder& cyl = c.shape.cylinder;
+          d["center"] = py::make_tuple(cyl.center.x(), cyl.center.y(), cyl.center.z());
+          d["axis"] = py::make_tuple(cyl.axis.x(), cyl.axis.y(), cyl.axis.z());
+          d["radius"] = cyl.radius;
+          d["half_length"] = cyl.half_length();
           out.append(d);
         }
         return out;

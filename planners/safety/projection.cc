@@ -1,6 +1,7 @@
 #include "planners/safety/projection.h"
 
 #include "core/simulator.h"
+#include "core/world_view.h"
 #include "geometry/closed_form.h"
 
 #include <Eigen/LU>
@@ -22,53 +23,7 @@ constexpr double kNewtonTolerance = 1e-10;
 
 bool Finite(const Vec3& a) { return a.allFinite(); }
 
-// Projector onto the plane normal to both the axis and the radial direction (the tangential
-// direction t t^T), the curvature term of the distance to a circle or an infinite cylinder.
-Mat3 TangentialProjector(const Vec3& axis, const Vec3& radial) {
-  return Mat3::Identity() - axis * axis.transpose() - radial * radial.transpose();
-}
-
 }  // namespace
-
-CylinderDistance CylinderDistanceDerivatives(const Vec3& y, const geometry::Cylinder& cylinder) {
-  const geometry::CylinderCoordinates cc = geometry::ToCylinderCoordinates(y, cylinder);
-  const Vec3& u = cylinder.axis;
-  const Vec3& e = cc.radial_direction;
-  const double rho = cc.radial;
-  const double side = cc.axial >= 0.0 ? 1.0 : -1.0;
-  const double out_axial = std::abs(cc.axial) - cylinder.half_length();
-  const double out_radial = rho - cylinder.radius;
-
-  CylinderDistance out;
-  out.distance = geometry::PointCylinderSignedDistance(y, cylinder);
-  // On the axis (rho = 0) the side curvature is undefined; it only occurs deep inside a solid
-  // whose radius exceeds its half length, where the constraint is violated anyway.
-  const bool curved = rho > 1e-12;
-  if (out_axial <= 0.0 && out_radial <= 0.0) {
-    // Inside: the nearer of cap plane (flat) and side wall (curved) decides.
-    if (out_axial >= out_radial) {
-      out.gradient = side * u;
-    } else {
-      out.gradient = e;
-      if (curved) out.hessian = TangentialProjector(u, e) / rho;
-    }
-    return out;
-  }
-  const double ea = std::max(0.0, out_axial);
-  const double er = std::max(0.0, out_radial);
-  if (er == 0.0) {  // cap region: distance to a plane
-    out.gradient = side * u;
-  } else if (ea == 0.0) {  // side region: distance to an infinite cylinder
-    out.gradient = e;
-    out.hessian = TangentialProjector(u, e) / rho;
-  } else {  // rim region: distance to the rim circle
-    const double d = std::hypot(ea, er);
-    out.gradient = (side * ea * u + er * e) / d;
-    const Vec3 m = (side * er * u - ea * e) / d;
-    out.hessian = m * m.transpose() / d + (er / (d * rho)) * TangentialProjector(u, e);
-  }
-  return out;
-}
 
 ConstraintValue EvaluateConstraint(const ProjectionProblem& problem, int row, const Vec3& a,
                                    bool hessian) {
@@ -106,7 +61,7 @@ ConstraintValue EvaluateConstraint(const ProjectionProblem& problem, int row, co
       d_hessian = (Mat3::Identity() - unit * unit.transpose()) / distance;
     }
   } else {
-    const CylinderDistance cd = CylinderDistanceDerivatives(y, *k.cylinder);
+    const geometry::DistanceDerivatives cd = geometry::SignedDistanceDerivatives(y, *k.shape);
     distance = cd.distance;
     d_gradient = cd.gradient;
     d_hessian = cd.hessian;
@@ -304,23 +259,6 @@ bool ProvablyInfeasiblePair(const ProjectionProblem& problem) {
   return false;
 }
 
-double SensedDistance(const core::Model& model, const core::EpisodeState& state, const Vec3& p,
-                      core::CollisionKind kind, int index) {
-  const core::ScenarioConfig& cfg = model.config();
-  switch (kind) {
-    case core::CollisionKind::kUav:
-      return (state.uavs[index].p - p).norm() - 2.0 * cfg.uav_radius;
-    case core::CollisionKind::kNce:
-      return (state.nces[index].p - p).norm() - cfg.uav_radius - cfg.nce_radius;
-    case core::CollisionKind::kStructure:
-      return geometry::PointCylinderSignedDistance(p, model.structure().components()[index].shape) -
-             cfg.uav_radius;
-    case core::CollisionKind::kNone:
-      break;
-  }
-  return std::numeric_limits<double>::infinity();
-}
-
 NominalCheck BuildProblem(const core::Model& model, const core::EpisodeState& state, int uav,
                           const Vec3& nominal, const ProblemOptions& options,
                           ProjectionProblem* problem) {
@@ -360,9 +298,10 @@ NominalCheck BuildProblem(const core::Model& model, const core::EpisodeState& st
   thread_local std::vector<Candidate> candidates;
   candidates.clear();
   const double range = options.sensing_range;
-  auto visible = [&](core::CollisionKind kind, int j) {
+  // The observation's measure: the surface gap from the UAV's current position.
+  auto visible = [&](const core::Entity& o) {
     return range == std::numeric_limits<double>::infinity() ||
-           SensedDistance(model, state, self.p, kind, j) <= range;
+           core::WorldView::SurfaceGap(o, core::WorldView::CentreDistance(o, self.p)) <= range;
   };
   const double decay = 1.0 - options.cbf_gamma;  // 0 in projection mode
   // CBF: the barrier now, h(x_t) = D(p) - T - B(s_t), raises the threshold by decay * h.
@@ -386,53 +325,49 @@ NominalCheck BuildProblem(const core::Model& model, const core::EpisodeState& st
       // adds negative curvature.
       const double d_lo = d0 - reach;
       double eig = d_lo > 0.0 ? 1.0 / d_lo : std::numeric_limits<double>::infinity();
-      if (!k.is_sphere()) eig = std::max(eig, 1.0 / k.cylinder->radius);
+      if (!k.is_sphere()) eig = std::max(eig, geometry::MaxSurfaceCurvature(*k.shape));
       k.curvature_bound = c * c * eig / k.scale;
       candidates.push_back({slack_a, k});
     }
   };
 
-  // Spheres (other UAVs, NCEs): next centre predicted at constant velocity.
-  auto consider_sphere = [&](core::CollisionKind kind, int j, const Vec3& p_other,
-                             const Vec3& v_other, double threshold) {
-    if (!visible(kind, j)) return;
+  thread_local core::WorldView world;
+  world.Reset(model);
+  world.Update(state);
+  // Spheres: the next centre predicted at constant velocity.
+  auto sphere = [&](const core::Entity& o, core::CollisionKind kind) {
+    if (!visible(o)) return;
     CollisionConstraint k;
     k.entity = kind;
-    k.index = j;
-    k.center = p_other + cfg.dt * v_other;
-    k.velocity = v_other;
-    k.threshold = threshold + options.margin;
+    k.index = o.index;
+    k.center = o.p + cfg.dt * o.v;
+    k.velocity = o.v;
+    k.threshold = o.threshold + options.margin;
     k.normal = (y0 - k.center).normalized();
     if (decay > 0.0) {
-      const Vec3 offset = self.p - p_other;
-      k.threshold += decay * barrier_now(offset.norm(), offset.normalized(), v_other, k.threshold);
+      const Vec3 offset = self.p - o.p;
+      k.threshold += decay * barrier_now(offset.norm(), offset.normalized(), o.v, k.threshold);
     }
     consider(k, (y0 - k.center).norm(), (ya - k.center).norm());
   };
-  for (int j = 0; j < static_cast<int>(state.uavs.size()); ++j) {
-    const core::UavState& o = state.uavs[j];
-    if (j == uav || !o.active()) continue;
-    consider_sphere(core::CollisionKind::kUav, j, o.p, o.v, model.uav_uav_threshold());
+  for (const core::Entity& o : world.uavs()) {
+    if (o.index != uav) sphere(o, core::CollisionKind::kUav);
   }
-  for (int j = 0; j < static_cast<int>(state.nces.size()); ++j) {
-    const core::NceState& o = state.nces[j];
-    consider_sphere(core::CollisionKind::kNce, j, o.p, o.v, model.uav_nce_threshold());
-  }
-  const auto& components = model.structure().components();
-  for (int j = 0; j < static_cast<int>(components.size()); ++j) {
-    if (!visible(core::CollisionKind::kStructure, j)) continue;
+  for (const core::Entity& o : world.nces()) sphere(o, core::CollisionKind::kNce);
+  for (const core::Entity& o : world.structure()) {
+    if (!visible(o)) continue;
     CollisionConstraint k;
     k.entity = core::CollisionKind::kStructure;
-    k.index = j;
-    k.cylinder = &components[j].shape;
-    k.threshold = model.structure_threshold() + options.margin;
-    const CylinderDistance at_y0 = CylinderDistanceDerivatives(y0, *k.cylinder);
+    k.index = o.index;
+    k.shape = o.shape;
+    k.threshold = o.threshold + options.margin;
+    const geometry::DistanceDerivatives at_y0 = geometry::SignedDistanceDerivatives(y0, *k.shape);
     k.normal = at_y0.gradient;
     if (decay > 0.0) {
-      const CylinderDistance now = CylinderDistanceDerivatives(self.p, *k.cylinder);
+      const geometry::DistanceDerivatives now = geometry::SignedDistanceDerivatives(self.p, *k.shape);
       k.threshold += decay * barrier_now(now.distance, now.gradient, Vec3::Zero(), k.threshold);
     }
-    consider(k, at_y0.distance, geometry::PointCylinderSignedDistance(ya, *k.cylinder));
+    consider(k, at_y0.distance, geometry::SignedDistance(ya, *k.shape));
   }
 
   // Most violated first; NaN slacks sort first so that they reach the solver's checks.
@@ -454,29 +389,29 @@ bool ActionIsSafe(const core::Model& model, const core::EpisodeState& state, int
   if (!((self.v + cfg.dt * action).norm() <= cfg.v_max * (1.0 + kLimitTolerance))) return false;
   // The simulator's own step, not the solver's model of it.
   const Vec3 y = core::IntegrateUav(cfg, self.p, self.v, action).p_next;
-  auto sensed = [&](core::CollisionKind kind, int j) {
-    return SensedDistance(model, state, self.p, kind, j) <= sensing_range;
+  thread_local core::WorldView world;
+  world.Reset(model);
+  world.Update(state);
+  auto sensed = [&](const core::Entity& o) {
+    return sensing_range == std::numeric_limits<double>::infinity() ||
+           core::WorldView::SurfaceGap(o, core::WorldView::CentreDistance(o, self.p)) <=
+               sensing_range;
   };
-  for (int j = 0; j < static_cast<int>(state.uavs.size()); ++j) {
-    const core::UavState& o = state.uavs[j];
-    if (j == uav || !o.active() || !sensed(core::CollisionKind::kUav, j)) continue;
-    if (!((y - (o.p + cfg.dt * o.v)).norm() > model.uav_uav_threshold())) return false;
+  for (const core::Entity& o : world.uavs()) {
+    if (o.index == uav || !sensed(o)) continue;
+    if (!((y - (o.p + cfg.dt * o.v)).norm() > o.threshold)) return false;
   }
-  for (int j = 0; j < static_cast<int>(state.nces.size()); ++j) {
-    const core::NceState& o = state.nces[j];
-    if (!sensed(core::CollisionKind::kNce, j)) continue;
-    if (!((y - (o.p + cfg.dt * o.v)).norm() > model.uav_nce_threshold())) return false;
+  for (const core::Entity& o : world.nces()) {
+    if (!sensed(o)) continue;
+    if (!((y - (o.p + cfg.dt * o.v)).norm() > o.threshold)) return false;
   }
   if (sensing_range == std::numeric_limits<double>::infinity()) {
-    return model.structure().PointDistance(y).signed_distance > model.structure_threshold();
+    double sd = 0.0;
+    const core::Entity* nearest = world.NearestStructure(y, &sd);
+    return sd > (nearest ? nearest->threshold : model.structure_threshold());
   }
-  const auto& components = model.structure().components();
-  for (int j = 0; j < static_cast<int>(components.size()); ++j) {
-    if (!sensed(core::CollisionKind::kStructure, j)) continue;
-    if (!(geometry::PointCylinderSignedDistance(y, components[j].shape) >
-          model.structure_threshold())) {
-      return false;
-    }
+  for (const core::Entity& o : world.structure()) {
+    if (sensed(o) && !(geometry::SignedDistance(y, *o.shape) > o.threshold)) return false;
   }
   return true;
 }

@@ -118,7 +118,6 @@ class SafetyLayer : public core::Controller {
   SafetyLayer(std::unique_ptr<core::Controller> inner, SafetyConfig config = {});
 
   std::string name() const override { return inner_->name(); }
-  bool needs_observation() const override { return inner_->needs_observation(); }
   double SensingRange(const core::Model& model) const override {
     return inner_->SensingRange(model);
   }

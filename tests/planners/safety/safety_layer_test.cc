@@ -3,8 +3,8 @@
 
 #include "planners/safety/safety_layer.h"
 
-#include "core/io/config_reader.h"
-#include "core/rng.h"
+#include "core/base/config_reader.h"
+#include "core/base/rng.h"
 #include "planners/reactive.h"
 #include "tests/core/test_world.h"
 
@@ -23,9 +23,8 @@ using core::Vec3;
 // A controller that commands a fixed acceleration for every UAV.
 class FixedController : public core::Controller {
  public:
-  explicit FixedController(Vec3 a, bool observation = false) : a_(a), observation_(observation) {}
+  explicit FixedController(Vec3 a) : a_(a) {}
   std::string name() const override { return "fixed"; }
-  bool needs_observation() const override { return observation_; }
   void Act(const core::Model&, const core::EpisodeState& state, const core::Observation*,
            std::vector<Vec3>* actions) override {
     for (Vec3& a : *actions) a = a_;
@@ -34,7 +33,6 @@ class FixedController : public core::Controller {
 
  private:
   Vec3 a_;
-  bool observation_;
 };
 
 // The braking layer (these tests were written for it), with a wall-clock budget no loaded test
@@ -78,9 +76,8 @@ TEST_F(SafetyLayerTest, SafeNominalComesBackUnchangedWithoutSolverCall) {
 TEST_F(SafetyLayerTest, WrapsAnyControllerAndProjectsEveryActiveUav) {
   core::EpisodeState s = core::testing::QuietState(model_);
   s.uavs[2].status = core::UavStatus::kSuccess;
-  SafetyLayer layer(std::make_unique<FixedController>(Vec3(2.0, 0, 0), true), TestConfig());
+  SafetyLayer layer(std::make_unique<FixedController>(Vec3(2.0, 0, 0)), TestConfig());
   EXPECT_EQ(layer.name(), "fixed");
-  EXPECT_TRUE(layer.needs_observation());
   std::vector<Vec3> actions(s.uavs.size(), Vec3::Zero());
   layer.BeginEpisode(model_, s);
   layer.Act(model_, s, nullptr, &actions);
@@ -112,7 +109,7 @@ void CheckRandomStates(const core::Model& model, SafetyConfig config, int* certi
     const int kind = trial % 3;
     Vec3 anchor;
     if (kind == 0) {
-      const geometry::Cylinder& c = components[rng.Below(components.size())].shape;
+      const geometry::Cylinder& c = components[rng.Below(components.size())].shape.cylinder;
       anchor = c.center + c.axis * rng.Uniform(-1, 1) * c.half_length();
       const Vec3 off = RandomInBall(&rng, 1.0).normalized();
       u.p = geometry::PointCylinderDistance(anchor + off, c).nearest_point +

@@ -1,7 +1,7 @@
 // The safety layer's parameter strings and YAML files: one declaration per field, so both
 // forms, validation and the summary echo agree.
 
-#include "core/io/config_reader.h"
+#include "core/base/config_reader.h"
 #include "planners/safety/safety_spec.h"
 
 #include <gtest/gtest.h>
