@@ -102,6 +102,7 @@ int Run(const RunArgs& args) {
     const std::string dir = args.out + "/trajectories";
     io::EnsureWritableDirectory(dir);
     recorder = std::make_unique<core::TrajectoryRecorder>(dir, model.config().name, controller->name());
+    recorder->set_controller(controller.get());  // the safety layer marks its interventions
   }
 
   core::RunOptions options;

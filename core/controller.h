@@ -44,6 +44,12 @@ class Controller {
   /// Adds the controller's own figures (planning times, solver counts, ...) to summary.json.
   virtual void WriteStats(nlohmann::json* stats) const {}
 
+  /// Adds what the controller wants recorded about UAV `uav` in the step its last Act()
+  /// commanded to that UAV's trajectory record (`record` is the object holding "a_cmd"; the
+  /// recorder calls this only for UAVs that were active). Default: adds nothing, so recordings
+  /// of controllers that do not override it keep their exact format.
+  virtual void DescribeLastStep(int uav, nlohmann::json* record) const {}
+
   /// Surface distance within which this controller perceives other entities, m (infinity:
   /// the whole airspace). A wrapper such as the safety layer sees no farther by default.
   /// Default: the scenario's `sensing_range`; learned policies return their own.

@@ -16,17 +16,19 @@ namespace {
 nlohmann::json Vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
 nlohmann::json StateRecord(const EpisodeState& s, const std::vector<Vec3>* commanded,
-                           const StepResult* result) {
+                           const StepResult* result, const Controller* controller) {
   nlohmann::json uavs = nlohmann::json::array();
   for (int i = 0; i < static_cast<int>(s.uavs.size()); ++i) {
     const UavState& u = s.uavs[i];
     const bool acting = result && result->was_active[i];
-    uavs.push_back({{"id", i},
-                    {"p", Vec(u.p)},
-                    {"v", Vec(u.v)},
-                    {"a_cmd", acting ? Vec((*commanded)[i]) : Vec(Vec3::Zero())},
-                    {"a", acting ? Vec(result->applied[i]) : Vec(Vec3::Zero())},
-                    {"status", ToString(u.status)}});
+    nlohmann::json record = {{"id", i},
+                             {"p", Vec(u.p)},
+                             {"v", Vec(u.v)},
+                             {"a_cmd", acting ? Vec((*commanded)[i]) : Vec(Vec3::Zero())},
+                             {"a", acting ? Vec(result->applied[i]) : Vec(Vec3::Zero())},
+                             {"status", ToString(u.status)}};
+    if (acting && controller) controller->DescribeLastStep(i, &record);
+    uavs.push_back(std::move(record));
   }
   nlohmann::json nces = nlohmann::json::array();
   for (int k = 0; k < static_cast<int>(s.nces.size()); ++k) {
@@ -95,11 +97,11 @@ void TrajectoryRecorder::BeginEpisode(const Model& model, const EpisodeState& st
 void TrajectoryRecorder::OnStep(const Model& model, const EpisodeState& before,
                                 const std::vector<Vec3>& actions, const StepResult& result,
                                 const EpisodeState& after) {
-  open_->file->stream() << StateRecord(before, &actions, &result).dump() << '\n';
+  open_->file->stream() << StateRecord(before, &actions, &result, controller_object_).dump() << '\n';
 }
 
 void TrajectoryRecorder::EndEpisode(const Model& model, const EpisodeState& state) {
-  open_->file->stream() << StateRecord(state, nullptr, nullptr).dump() << '\n';
+  open_->file->stream() << StateRecord(state, nullptr, nullptr, nullptr).dump() << '\n';
   open_->file->Commit();
   open_.reset();
 }

@@ -4,7 +4,10 @@
 /// commanded acceleration and the acceleration applied from t to t + 1, and the events that
 /// step produced; a last record holds the final state (no actions, no events).
 /// Each file is written to a temporary and renamed when the episode ends.
+/// With set_controller(), each active UAV's step record also carries what the controller adds
+/// through Controller::DescribeLastStep() (e.g. the safety layer's "safety" object).
 
+#include "core/controller.h"
 #include "core/runner.h"
 
 #include <memory>
@@ -23,11 +26,16 @@ class TrajectoryRecorder : public StepObserver {
               const StepResult& result, const EpisodeState& after) override;
   void EndEpisode(const Model& model, const EpisodeState& state) override;
 
+  /// The controller whose Act() produced the recorded commands (not owned, may be null): its
+  /// DescribeLastStep() annotates each active UAV's step record.
+  void set_controller(const Controller* controller) { controller_object_ = controller; }
+
   static std::string EpisodeFileName(std::int64_t episode);
 
  private:
   struct Open;
   std::string dir_, scenario_, controller_;
+  const Controller* controller_object_ = nullptr;
   std::unique_ptr<Open> open_;
 };
 

@@ -136,9 +136,26 @@ void SafetyLayer::EndEpisode(const core::Model& model, const core::EpisodeState&
 void SafetyLayer::Act(const core::Model& model, const core::EpisodeState& state,
                       const core::Observation* observation, std::vector<Vec3>* actions) {
   inner_->Act(model, state, observation, actions);
+  last_act_.assign(state.uavs.size(), Intervention{});
   for (int i = 0; i < static_cast<int>(state.uavs.size()); ++i) {
-    if (state.uavs[i].active()) (*actions)[i] = Project(model, state, i, (*actions)[i]).action;
+    if (!state.uavs[i].active()) continue;
+    const Vec3 nominal = (*actions)[i];
+    const ProjectionOutcome out = Project(model, state, i, nominal);
+    (*actions)[i] = out.action;
+    // The same test as SafetyStats::modified, so the recorded marks add up to that counter.
+    if (out.path != ProjectionPath::kNonFinite && out.action != nominal) {
+      last_act_[i] = {true, nominal, out.path, out.fallback};
+    }
   }
+}
+
+void SafetyLayer::DescribeLastStep(int uav, nlohmann::json* record) const {
+  inner_->DescribeLastStep(uav, record);
+  if (uav < 0 || uav >= static_cast<int>(last_act_.size()) || !last_act_[uav].changed) return;
+  const Intervention& in = last_act_[uav];
+  (*record)["safety"] = {{"a_nominal", {in.nominal.x(), in.nominal.y(), in.nominal.z()}},
+                         {"path", ToString(in.path)},
+                         {"fallback", in.fallback}};
 }
 
 ProjectionOutcome SafetyLayer::Project(const core::Model& model, const core::EpisodeState& state,

@@ -135,6 +135,10 @@ class SafetyLayer : public core::Controller {
   void EndEpisode(const core::Model& model, const core::EpisodeState& state) override;
   /// The inner controller's figures plus `safety_stats` (SafetyStats::WriteJson).
   void WriteStats(nlohmann::json* stats) const override;
+  /// The inner controller's annotation, plus `"safety": {"a_nominal": [x, y, z] (m/s^2, the
+  /// inner controller's command), "path": ToString(ProjectionPath), "fallback": bool}` when the
+  /// last Act() applied another command to `uav` (the steps counted in stats().modified).
+  void DescribeLastStep(int uav, nlohmann::json* record) const override;
 
   /// Projects the command `nominal` of UAV `uav` of `state` and counts it in stats().
   ProjectionOutcome Project(const core::Model& model, const core::EpisodeState& state, int uav,
@@ -153,6 +157,13 @@ class SafetyLayer : public core::Controller {
   ProjectionProblem problem_;  // reused: no allocation in steady state
   std::vector<Vec3> last_solution_;   // per UAV: Ipopt's last accepted action (a start point)
   std::vector<std::uint8_t> has_last_solution_;
+  struct Intervention {  // what the last Act() did to one UAV's command
+    bool changed = false;
+    Vec3 nominal = Vec3::Zero();
+    ProjectionPath path = ProjectionPath::kNominalSafe;
+    bool fallback = false;
+  };
+  std::vector<Intervention> last_act_;  // per UAV, for DescribeLastStep()
 };
 
 }  // namespace vp::safety
