@@ -150,8 +150,10 @@ bool Differs(const json& a, const json& b) {
 }
 
 // One trajectory JSONL (SPEC section 7) as the page's compact episode: the header as written,
-// `uav_p`/`nce_p` flat per record (x, y, z per entity, 0.1 mm), the status changes, every event
-// and the steps at which the applied acceleration differs from the command (limits clipped it).
+// `uav_p`/`nce_p` flat per record (x, y, z per entity, 0.1 mm), the status changes, every event,
+// the steps at which the applied acceleration differs from the command (limits clipped it) and
+// the safety layer's interventions: [t, uav, fallback 0|1, path, |a_cmd - a_nominal| m/s^2]
+// for every UAV record with a "safety" object (the layer changed the inner controller's command).
 json CompactEpisode(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw io::ConfigError(path + ": cannot open");
@@ -159,7 +161,7 @@ json CompactEpisode(const std::string& path) {
   int number = 0;
   json header;
   json uav_p = json::array(), nce_p = json::array(), statuses = json::array(), events = json::array(),
-       clipped = json::array(), times = json::array();
+       clipped = json::array(), interventions = json::array(), times = json::array();
   std::vector<std::string> last_status;
   std::size_t n_uav = 0, n_nce = 0;
   while (std::getline(in, line)) {
@@ -202,6 +204,22 @@ json CompactEpisode(const std::string& path) {
           last_status[i] = s;
         }
         if (u.contains("a") && u.contains("a_cmd") && Differs(u["a"], u["a_cmd"])) clipped.push_back({t, i});
+        if (u.contains("safety")) {
+          const std::string at = where + ": uavs[" + std::to_string(i) + "].safety";
+          const json& sf = u["safety"];
+          if (!sf.is_object() || !sf.contains("path") || !sf["path"].is_string() || !sf.contains("fallback") ||
+              !sf["fallback"].is_boolean() || !sf.contains("a_nominal")) {
+            throw io::ConfigError(at + ": expected {\"a_nominal\": [x, y, z], \"path\": string, \"fallback\": bool}");
+          }
+          json checked;  // both vectors validated; the change from the unrounded values
+          AppendVec(sf["a_nominal"], at + ".a_nominal", &checked);
+          AppendVec(u.at("a_cmd"), where + ": uavs[" + std::to_string(i) + "].a_cmd", &checked);
+          const json &nominal = sf["a_nominal"], &command = u["a_cmd"];
+          const double change = std::hypot(command[0].get<double>() - nominal[0].get<double>(),
+                                           command[1].get<double>() - nominal[1].get<double>(),
+                                           command[2].get<double>() - nominal[2].get<double>());
+          interventions.push_back({t, i, sf["fallback"].get<bool>() ? 1 : 0, sf["path"], Round4(change)});
+        }
       }
       for (std::size_t k = 0; k < n_nce; ++k) {
         AppendVec(nces[k].at("p"), where + ": nces[" + std::to_string(k) + "].p", &nce_p);
@@ -223,7 +241,7 @@ json CompactEpisode(const std::string& path) {
   }
   return {{"header", header}, {"records", times.size()}, {"n_uav", n_uav}, {"n_nce", n_nce},
           {"uav_p", uav_p},   {"nce_p", nce_p},          {"status", statuses}, {"events", events},
-          {"clipped", clipped}};
+          {"clipped", clipped}, {"interventions", interventions}};
 }
 
 // Recorded episode indices of a run directory (trajectories/episode_NNNN.jsonl).

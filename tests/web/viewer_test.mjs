@@ -49,6 +49,11 @@ const readJsonl = (file) => fs.readFileSync(file, 'utf8').trim().split('\n').map
 const runs = { straight: path.join(work, 'straight'), potential: path.join(work, 'potential') };
 vp('run', '--scenario', scenario, '--controller', 'straight', '--episodes', '5', '--seed', '1', '--out', runs.straight, '--record');
 vp('run', '--scenario', scenario, '--controller', 'potential', '--episodes', '5', '--seed', '1', '--out', runs.potential, '--record');
+// The same episodes of `straight` under the safety layer with its braking term, which changes
+// many commands: its interventions are marked in the replay.
+runs.safe = path.join(work, 'straight_safe');
+vp('run', '--scenario', scenario, '--controller', 'straight', '--safety', 'ipopt,braking_decel=0.5', '--episodes', '2', '--seed', '1',
+  '--out', runs.safe, '--record');
 const page1 = path.join(work, 'view.html');
 console.log(vp('view', runs.straight, runs.potential, '--out', page1).trim());
 
@@ -218,7 +223,46 @@ try {
   }
   await page.close();
 
-  // 7. Load time: a page holding one 500-step episode of 8 UAVs. The paper scenario with 8 UAVs
+  // 7. The safety layer's interventions: a page of the safe run next to the plain one; at every
+  // checked step the halos drawn are the UAV records with a "safety" object, the timeline has
+  // one tick per step with one, the event list counts them; the run without the layer has none.
+  {
+    const page2 = path.join(work, 'safety.html');
+    vp('view', runs.safe, runs.straight, '--out', page2, '--replays', '0');
+    const { page: p, errors: e } = await openPage(page2);
+    await p.evaluate(() => window.vpTest.open(0, 0, 1));
+    const recs = readJsonl(path.join(runs.safe, 'trajectories', 'episode_0000.jsonl')).slice(1);
+    const expected = (r) => r.uavs.map((u) => (u.safety ? (u.safety.fallback ? 'fallback' : 'changed') : null));
+    const withMarks = recs.filter((r) => r.uavs.some((u) => u.safety)).map((r) => r.t);
+    const total = recs.reduce((n, r) => n + r.uavs.filter((u) => u.safety).length, 0);
+    const without = recs.map((r) => r.t).filter((t) => !withMarks.includes(t));
+    const steps = [...new Set([withMarks[0], withMarks[Math.floor(withMarks.length / 2)], withMarks.at(-1),
+      without[0], without.at(-1)].filter((t) => t !== undefined))];
+    let bad = [], marked = 0;
+    for (const t of steps) {
+      await p.$eval('#scrub', (sl, v) => { sl.value = String(v); sl.dispatchEvent(new Event('input')); }, t);
+      const drawn = await p.evaluate(() => window.vpTest.interventions(0));
+      marked += drawn.filter((x) => x).length;
+      if (JSON.stringify(drawn) !== JSON.stringify(expected(recs[t]))) bad.push(`t = ${t}: page ${JSON.stringify(drawn)}, JSONL ${JSON.stringify(expected(recs[t]))}`);
+      const other = await p.evaluate(() => window.vpTest.interventions(1));
+      if (other.some((x) => x)) bad.push(`t = ${t}: the run without the layer shows marks ${JSON.stringify(other)}`);
+    }
+    check('the replay marks the safety layer\'s interventions at the JSONL\'s steps', withMarks.length > 0 && marked > 0
+      && bad.length === 0, `${total} UAV steps with "safety" at ${withMarks.length} of ${recs.length} records; checked steps ${steps.join(',')}`
+      + (bad.length ? `; ${bad.join('; ')}` : ''));
+    const ticks = await p.evaluate(() => [window.vpTest.interventionTicks(0), window.vpTest.interventionTicks(1)]);
+    check('the timeline has one intervention tick per step with one', ticks[0] === withMarks.length && ticks[1] === 0,
+      `ticks ${ticks[0]} (JSONL ${withMarks.length}) and ${ticks[1]} for the run without the layer`);
+    const counts = await p.evaluate(() => [window.vpTest.interventionCount(0), window.vpTest.interventionCount(1)]);
+    check('the event list counts the interventions', counts[0].startsWith(`safety layer: ${total} UAV steps`)
+      && counts[1].includes('no command changed'), counts.join(' | '));
+    const legend = await p.$eval('.legend', (l) => l.textContent);
+    check('the legend explains the marks', legend.includes('safety layer changed the command') && legend.includes('fallback'), legend);
+    check('the safety page has no console errors', e.length === 0, e.join(' | '));
+    await p.close();
+  }
+
+  // 8. Load time: a page holding one 500-step episode of 8 UAVs. The paper scenario with 8 UAVs
   // and v_max 0.05 m/s: no mission can end before the 500-step horizon, so the episode is full.
   {
     const text = fs.readFileSync(scenario, 'utf8');

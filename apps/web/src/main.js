@@ -3,7 +3,7 @@
 // and one .vp-episode block per embedded replay, parsed only when the episode is opened.
 import { CSS } from './style.js';
 import { buildTable, buildFigures, failureList, runLabel } from './report.js';
-import { Replay, COLOURS, eventRecord, statusAt } from './replay.js';
+import { Replay, COLOURS, eventRecord, statusAt, interventionsByStep } from './replay.js';
 
 const el = (tag, attrs = {}, ...children) => {
   const e = document.createElement(tag);
@@ -105,7 +105,10 @@ const eventsBox = el('div', { class: 'event-cols', id: 'events' });
 const replayInfo = el('div', { class: 'note' });
 const legend = el('div', { class: 'legend note' }, ...[['landing', COLOURS.landing], ['takeoff', COLOURS.takeoff],
   ['NCE', COLOURS.nce], ['collision', COLOURS.collision], ['success', COLOURS.success], ['boundary exit', COLOURS.boundary],
-  ['timeout', COLOURS.timeout]].map(([t, c]) => el('span', {}, el('i', { style: `background:${hex(c)}` }), t)));
+  ['timeout', COLOURS.timeout], ['halo: safety layer changed the command at this step', COLOURS.intervention],
+  ['halo: safety layer applied its fallback', COLOURS.fallback]]
+  .map(([t, c]) => el('span', {}, el('i', { style: `background:${hex(c)}` }), t)),
+  el('span', { text: 'thin ticks under the timeline: steps with safety-layer interventions' }));
 main.append(el('section', { id: 'replay' }, el('h2', { text: 'Replay' }),
   el('div', { class: 'controls' }, el('label', { text: 'run' }), runSelect, el('label', { text: 'episode' }), epSelect,
     el('label', { text: 'side by side with' }), cmpSelect, ui.follow),
@@ -180,14 +183,30 @@ function openReplay(run, ep, compare) {
       box.append(el('div', {}, link));
     }
     if (!items.length) box.append(el('div', { text: 'no events' }));
+    // Safety-layer interventions: a thin row of ticks (one per step, fallback colour if any
+    // UAV took the fallback) and their count.
+    const safetyRow = el('div', { class: 'marks safety', title: `${titles[k]}: safety-layer interventions` });
+    const byStep = interventionsByStep(e);
+    for (const [t, list] of byStep) {
+      const nFallback = list.filter((x) => x[2]).length;
+      const colour = hex(nFallback ? COLOURS.fallback : COLOURS.intervention);
+      const tick = el('span', { style: `left:calc(${(100 * t) / maxT}% - 1px);background:${colour}`, 'data-t': t,
+        title: `t = ${t}: safety layer changed ${list.length} command(s)${nFallback ? `, ${nFallback} by its fallback` : ''}` });
+      tick.addEventListener('click', () => { replay.pause(); replay.setStep(t); });
+      safetyRow.append(tick);
+    }
+    const nInt = e.interventions?.length ?? 0, nFb = (e.interventions ?? []).filter((x) => x[2]).length;
+    box.append(el('div', { class: 'safety-count', style: `color:${hex(COLOURS.intervention)}`,
+      text: nInt ? `safety layer: ${nInt} UAV steps with the command changed (${nFb} by its fallback), at ${byStep.size} steps`
+        : 'safety layer: no command changed (no layer, or it never intervened)' }));
     box.append(el('div', { class: 'note', text: `${e.clipped.length} UAV steps with the command clipped to the a_max / v_max limits; `
       + `file ${e.file}` }));
-    marks.append(row);
+    marks.append(row, safetyRow);
     eventsBox.append(box);
   });
   replayInfo.textContent = 'Drag to orbit, wheel to zoom, right-drag to pan; both panes share the camera and the timeline. '
-    + 'Positions are embedded to 0.1 mm. Safety-layer interventions are not in the recordings (the JSONL holds the command '
-    + 'after the layer), so they are not marked.';
+    + 'Positions are embedded to 0.1 mm. A halo marks a UAV at each step where the safety layer (run --safety) applied '
+    + 'another command than the controller\'s (the JSONL\'s "safety" records); the status line names the path and |Δa|.';
   return true;
 }
 
@@ -267,6 +286,11 @@ window.vpTest = {
   uavPositions: (k = 0) => replay.panes[k].uavs.map((m) => [m.position.x, m.position.y, m.position.z]),
   statuses: (k = 0) => replay.panes[k].ep.header.missions.map((_, i) => statusAt(replay.panes[k].ep, i, replay.panes[k].t)),
   failureMoment: (run, ep) => failureMoment(episode(run, ep)),
+  /** Safety-layer marks of pane k at its current step, as drawn: per UAV null | 'changed' |
+   *  'fallback'; and the number of intervention ticks on the timeline row of pane k. */
+  interventions: (k = 0) => replay.panes[k].halos.map((h) => (h.visible ? h.userData.kind : null)),
+  interventionTicks: (k = 0) => document.querySelectorAll('#marks .marks.safety')[k]?.children.length ?? 0,
+  interventionCount: (k = 0) => document.querySelectorAll('#events .safety-count')[k]?.textContent ?? '',
 };
 // The figures are drawn after the first replay frame is shown; `ready` once they are too.
 requestAnimationFrame(() => {

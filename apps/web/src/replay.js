@@ -1,5 +1,6 @@
 // 3D replay of recorded episodes (three.js): the vertiport's components, UAV spheres coloured
-// by mission with trails, NCE spheres, event markers; one pane per controller, all driven by one
+// by mission with trails, NCE spheres, event markers, the safety layer's interventions as a halo
+// on the UAV sphere at their step; one pane per controller, all driven by one
 // timeline and seen through one shared orbit camera (world frame: z up, metres).
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
@@ -7,7 +8,18 @@ import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 export const COLOURS = {
   landing: 0x2f6fdf, takeoff: 0xe8833a, nce: 0x8a8f98, collision: 0xd92d20, success: 0x12a150,
   boundary: 0xd4a000, timeout: 0x9e77ed, pad: 0x6c8a6e, structure: 0x9aa3ad,
+  intervention: 0x06a3c4, fallback: 0xd6249f,  // the safety layer changed the command / by its fallback
 };
+
+/** The safety layer's interventions of an episode by record: t -> [[t, uav, fallback, path, |change|], ...]. */
+export function interventionsByStep(ep) {
+  const byStep = new Map();
+  for (const it of ep.interventions ?? []) {
+    if (!byStep.has(it[0])) byStep.set(it[0], []);
+    byStep.get(it[0]).push(it);
+  }
+  return byStep;
+}
 
 /** Where an event's result is first seen: the record after the step that produced it. */
 export const eventRecord = (ep, ev) => Math.min(ev[0] + 1, ep.records - 1);
@@ -117,6 +129,19 @@ export class ReplayPane {
       this.nces.push(mesh);
     }
 
+    // Safety-layer interventions: a translucent halo around the UAV at the records where the
+    // layer changed its command (colour: by the projection or by the fallback).
+    this.interventions = interventionsByStep(ep);
+    const haloGeom = new THREE.SphereGeometry(header.uav_radius * 1.7, 20, 12);
+    this.halos = header.missions.map(() => {
+      const halo = new THREE.Mesh(haloGeom, new THREE.MeshBasicMaterial({
+        color: COLOURS.intervention, transparent: true, opacity: 0.45, depthWrite: false }));
+      halo.visible = false;
+      halo.userData.kind = null;
+      scene.add(halo);
+      return halo;
+    });
+
     // Events, marked where the UAV was when the result was first seen.
     this.markers = [];
     for (const ev of ep.events) {
@@ -153,6 +178,18 @@ export class ReplayPane {
       m.opacity = s === 'active' || s === 'collision' ? 1 : 0.35;
       this.trails[i].geometry.setDrawRange(0, t + 1);
     });
+    for (const halo of this.halos) {
+      halo.visible = false;
+      halo.userData.kind = null;
+    }
+    const here = this.interventions.get(t) ?? [];
+    for (const [, uav, fallback] of here) {
+      const halo = this.halos[uav];
+      halo.visible = true;
+      halo.userData.kind = fallback ? 'fallback' : 'changed';
+      halo.material.color.setHex(fallback ? COLOURS.fallback : COLOURS.intervention);
+      halo.position.set(...this.uavAt(uav, t));
+    }
     this.nces.forEach((mesh, k) => {
       const o = (t * ep.n_nce + k) * 3;
       mesh.position.set(ep.nce_p[o], ep.nce_p[o + 1], ep.nce_p[o + 2]);
@@ -164,7 +201,10 @@ export class ReplayPane {
     const dt = ep.header.dt;
     const end = tRequested > ep.records - 1 ? ' (episode over)' : '';
     this.statusLine.textContent = `t = ${t} (${(t * dt).toFixed(1)} s) of ${ep.records - 1}${end} · `
-      + Object.entries(counts).map(([k, v]) => `${v} ${k}`).join(', ');
+      + Object.entries(counts).map(([k, v]) => `${v} ${k}`).join(', ')
+      + (here.length ? ` · safety layer changed ${here.length} command${here.length > 1 ? 's' : ''}`
+        + `${here.some((x) => x[2]) ? ` (${here.filter((x) => x[2]).length} by its fallback)` : ''}: `
+        + here.map(([, uav, , path, change]) => `uav${uav} ${path} |Δa| ${change.toFixed(3)}`).join(', ') : '');
   }
 
   dispose() {

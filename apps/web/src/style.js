@@ -39,6 +39,8 @@ table.h2h td[title] { cursor:help; }
 .event-cols.two { grid-template-columns:1fr 1fr; }
 .marks { position:relative; height:9px; margin:1px 7px 0; }
 .marks span { position:absolute; top:0; width:3px; height:9px; cursor:pointer; }
+.marks.safety { height:5px; }
+.marks.safety span { width:2px; height:5px; }
 .events { font-size:12px; max-height:150px; overflow:auto; }
 .events a { cursor:pointer; }
 .legend span { display:inline-block; margin-right:12px; }
