@@ -35,6 +35,9 @@ expect_error "bundle that would end its script block" "</script" "$work/run" --o
 cp -r "$work/run" "$work/broken"
 echo '{"t": 0, "uavs": [' >> "$work/broken/trajectories/episode_0001.jsonl"
 expect_error "malformed JSONL names file and line" "episode_0001.jsonl: line [0-9]+: malformed JSON" "$work/broken" --out "$work/page.html" --viewer "$work/viewer.js" --replays all
+cp -r "$work/run" "$work/badsafety"
+sed -i '3s/"uavs":\[{"a":/"uavs":[{"safety":{"path":"ipopt","fallback":1,"a_nominal":[0,0,0]},"a":/' "$work/badsafety/trajectories/episode_0000.jsonl"
+expect_error "malformed safety record names file, line and field" "episode_0000.jsonl: line 3: uavs\\[0\\]\\.safety: expected" "$work/badsafety" --out "$work/page.html" --viewer "$work/viewer.js" --replays all
 
 # A page: both episodes embedded, the stand-in bundle inlined, nothing left out.
 out="$("$bin" view "$work/run" --out "$work/page.html" --viewer "$work/viewer.js" --replays all)"
