@@ -1,5 +1,7 @@
 #include "core/metrics.h"
 
+#include "core/io/format.h"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -134,14 +136,12 @@ void WriteStructureBreakdown(const Model& model, const RunResult& run, nlohmann:
 std::string FormatSummaryTable(const RunSummary& s, const RunResult& run,
                                const std::string& title) {
   const std::int64_t n = s.uav_missions;
-  char buf[256];
   std::string out = title + "\n";
   auto row = [&](const char* name, std::int64_t k) {
     const Interval ci = WilsonInterval(k, n);
-    std::snprintf(buf, sizeof(buf), "  %-16s %6.1f %%  [%5.1f, %5.1f]  (%lld / %lld)\n", name,
+    out += io::Format("  %-16s %6.1f %%  [%5.1f, %5.1f]  (%lld / %lld)\n", name,
                   n ? 100.0 * k / n : 0.0, 100.0 * ci.lo, 100.0 * ci.hi, (long long)k,
                   (long long)n);
-    out += buf;
   };
   out += "  outcome          rate     95 % Wilson     missions\n";
   row("success", s.successes);
@@ -151,20 +151,15 @@ std::string FormatSummaryTable(const RunSummary& s, const RunResult& run,
   row("  uav-nce", s.uav_nce);
   row("timeout", s.timeouts);
   const DistributionStats& a = s.arrival_time_s;
-  std::snprintf(buf, sizeof(buf),
-                "  arrival time     %.2f +/- %.2f s, median %.2f s, p5 %.2f s, p95 %.2f s\n",
+  out += io::Format("  arrival time     %.2f +/- %.2f s, median %.2f s, p5 %.2f s, p95 %.2f s\n",
                 a.mean, a.std, a.median, a.p5, a.p95);
-  out += buf;
-  std::snprintf(buf, sizeof(buf),
-                "  boundary exits   %lld    non-finite actions %lld    min clearance %.3f m\n",
+  out += io::Format("  boundary exits   %lld    non-finite actions %lld    min clearance %.3f m\n",
                 (long long)s.boundary_violations, (long long)run.non_finite_actions,
                 s.min_clearance_m);
-  out += buf;
-  std::snprintf(buf, sizeof(buf), "  %lld env steps in %.2f s: %.0f env steps/s (simulator alone %.0f/s)\n",
+  out += io::Format("  %lld env steps in %.2f s: %.0f env steps/s (simulator alone %.0f/s)\n",
                 (long long)run.env_steps, run.wall_time_s,
                 run.wall_time_s > 0 ? run.env_steps / run.wall_time_s : 0.0,
                 run.sim_time_s > 0 ? run.env_steps / run.sim_time_s : 0.0);
-  out += buf;
   return out;
 }
 

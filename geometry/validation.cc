@@ -1,5 +1,6 @@
 #include "geometry/validation.h"
 
+#include "core/io/format.h"
 #include "core/rng.h"
 #include "geometry/closed_form.h"
 #include "geometry/exact_reference.h"
@@ -396,44 +397,34 @@ ValidationReport ValidateGeometry(const ValidationOptions& options) {
 
 void PrintValidationReport(const ValidationReport& report, const ValidationOptions& options,
                            std::ostream& out) {
-  char line[320];
-  std::snprintf(line, sizeof line,
-                "validate-geometry: %lld samples, seed %llu, delta %g m, tolerance %g m\n",
+  out << io::Format("validate-geometry: %lld samples, seed %llu, delta %g m, tolerance %g m\n",
                 static_cast<long long>(report.samples),
                 static_cast<unsigned long long>(options.seed), options.delta, options.tolerance);
-  out << line << "\nsamples per case\n";
+  out << "\nsamples per case\n";
   for (int c = 0; c < kNumCases; ++c) {
-    std::snprintf(line, sizeof line, "  %-16s %10lld\n", kCaseNames[c],
+    out << io::Format("  %-16s %10lld\n", kCaseNames[c],
                   static_cast<long long>(report.samples_by_case[c]));
-    out << line;
   }
-  std::snprintf(line, sizeof line, "\n%-12s %16s %22s %10s %12s\n", "backend",
+  out << io::Format("\n%-12s %16s %22s %10s %12s\n", "backend",
                 "max |error| (m)", "verdict disagreements", "failures", "ns/query");
-  out << line;
   const auto row = [&](const char* name, const BackendReport& r) {
-    std::snprintf(line, sizeof line, "%-12s %16.3e %22lld %10lld %12.1f\n", name,
+    out << io::Format("%-12s %16.3e %22lld %10lld %12.1f\n", name,
                   r.max_abs_error, static_cast<long long>(r.verdict_disagreements),
                   static_cast<long long>(r.failures), r.ns_per_query);
-    out << line;
   };
   row("closed form", report.closed_form);
   row("fcl", report.fcl);
-  std::snprintf(line, sizeof line, "%-12s %16s %22s %10s %12.1f\n", "cgal exact", "reference",
+  out << io::Format("%-12s %16s %22s %10s %12.1f\n", "cgal exact", "reference",
                 "-", "-", report.exact_ns_per_query);
-  out << line;
-  std::snprintf(line, sizeof line,
-                "\nErrors: centre signed distance (sphere-sphere: centre distance) against CGAL "
+  out << io::Format("\nErrors: centre signed distance (sphere-sphere: centre distance) against CGAL "
                 "exact, rounded once.\nFCL runs on the %lld sphere-cylinder samples only. "
                 "Exact-touching samples use their own\ndyadic radius and delta (3 + 2 units of "
                 "1/8, 1/16 or 1/32 m) so that contact is representable.\n",
                 static_cast<long long>(report.samples - report.samples_by_case[kSphereSphere]));
-  out << line;
-  std::snprintf(line, sizeof line,
-                "%s: closed form %s (needs 0 verdict disagreements, 0 failures, max error <= "
+  out << io::Format("%s: closed form %s (needs 0 verdict disagreements, 0 failures, max error <= "
                 "%g m)\n",
                 report.passed ? "PASSED" : "FAILED", report.passed ? "agrees" : "disagrees",
                 options.tolerance);
-  out << line;
 }
 
 }  // namespace vp::geometry

@@ -2,6 +2,7 @@
 
 #include "core/io/atomic_file.h"
 #include "core/io/config_reader.h"
+#include "core/io/format.h"
 #include "core/rng.h"
 #include "core/simulator.h"
 #include "planners/ompl_internal.h"
@@ -221,27 +222,21 @@ PlannerBenchmarkReport RunPlannerBenchmark(const core::Model& model, const Plann
 
 std::string FormatBenchmarkTable(const PlannerBenchmarkReport& report, const PlannerBenchmarkOptions& options) {
   std::ostringstream out;
-  char line[512];
-  std::snprintf(line, sizeof(line), "%d queries per planner, %.3g s per run; solved = exact solutions only\n",
+  out << io::Format("%d queries per planner, %.3g s per run; solved = exact solutions only\n",
                 options.queries, options.time_s);
-  out << line;
-  std::snprintf(line, sizeof(line), "%-8s %6s %7s %6s %9s %9s %10s %10s %9s %9s", "planner", "runs", "solved",
+  out << io::Format("%-8s %6s %7s %6s %9s %9s %10s %10s %9s %9s", "planner", "runs", "solved",
                 "approx", "t p50 s", "t p95 s", "dur p50 s", "dur p95 s", "clr min m", "clr p50 m");
-  out << line;
   for (const char* k : kKindNames) {
-    std::snprintf(line, sizeof(line), " %12s", k);
-    out << line;
+    out << io::Format(" %12s", k);
   }
   out << "\n";
   for (const PlannerBenchmarkRow& r : report.rows) {
     const double pct = r.runs > 0 ? 100.0 * r.solved / r.runs : 0.0;
-    std::snprintf(line, sizeof(line), "%-8s %6d %6.1f%% %6d %9.4f %9.4f %10.1f %10.1f %9.3f %9.3f", r.planner.c_str(),
+    out << io::Format("%-8s %6d %6.1f%% %6d %9.4f %9.4f %10.1f %10.1f %9.3f %9.3f", r.planner.c_str(),
                   r.runs, pct, r.approximate, r.time_s.median, r.time_s.p95, r.path_duration_s.median,
                   r.path_duration_s.p95, r.clearance_m.min, r.clearance_m.median);
-    out << line;
     for (const auto& [solved, runs] : r.by_kind) {
-      std::snprintf(line, sizeof(line), " %7d/%-4d", solved, runs);
-      out << line;
+      out << io::Format(" %7d/%-4d", solved, runs);
     }
     out << "\n";
   }
