@@ -1,6 +1,8 @@
 #include "learning/trainer.h"
 
 #include "core/io/atomic_file.h"
+#include "core/io/crc32.h"
+#include "core/io/format.h"
 #include "core/metrics.h"
 #include "core/observation.h"
 #include "core/rng.h"
@@ -19,6 +21,7 @@
 #include <iostream>
 #include <numeric>
 #include <sstream>
+#include <unistd.h>
 
 namespace vp::learning {
 namespace {
@@ -225,27 +228,40 @@ struct TrainerState {
 void WriteCurve(const std::string& path, const std::vector<CurveRow>& curve) {
   std::ostringstream out;
   out << "env_steps,agent_steps,mean_episode_reward,success_rate,collision_rate,wall_time_s\n";
-  char buf[256];
   for (const CurveRow& r : curve) {
-    std::snprintf(buf, sizeof(buf), "%lld,%lld,%.3f,%.5f,%.5f,%.2f\n", (long long)r.env_steps,
-                  (long long)r.agent_steps, r.mean_episode_reward, r.success_rate, r.collision_rate,
-                  r.wall_time_s);
-    out << buf;
+    out << io::Format("%lld,%lld,%.3f,%.5f,%.5f,%.2f\n", (long long)r.env_steps,
+                      (long long)r.agent_steps, r.mean_episode_reward, r.success_rate,
+                      r.collision_rate, r.wall_time_s);
   }
   io::WriteFileAtomically(path, out.str());
 }
 
-// checkpoint/ = model.pt + optimizer.pt + state.json, replaced as a whole directory.
-void SaveCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& opt,
-                    torch::optim::Adam& critic_opt, const core::Rng& rng, const TrainerState& st) {
-  const fs::path final_dir = fs::path(dir) / "checkpoint";
-  const fs::path tmp = fs::path(dir) / "checkpoint.tmp";
-  const fs::path old = fs::path(dir) / "checkpoint.old";
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
-  torch::save(net, (tmp / "model.pt").string());
-  torch::save(opt, (tmp / "optimizer.pt").string());
-  torch::save(critic_opt, (tmp / "critic_optimizer.pt").string());
+// A checkpoint is a directory OUT/checkpoints/<iteration>/ (model.pt, optimizer.pt,
+// critic_optimizer.pt, state.json) and the manifest OUT/checkpoint.json, written last, that
+// names it with every file's size and CRC-32. Each file is written and fsynced before the
+// directory is renamed into place and the manifest renamed over the old one; older directories
+// are deleted only after that. A kill at any instruction leaves the manifest pointing at a
+// complete directory (the new or the previous one); every failed write throws.
+const char* const kCheckpointFiles[] = {"model.pt", "optimizer.pt", "critic_optimizer.pt", "state.json"};
+
+template <typename T>
+std::string Serialize(const T& value) {
+  std::ostringstream bytes;
+  torch::save(value, bytes);
+  return bytes.str();
+}
+
+void WriteDurably(const fs::path& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  out.close();
+  std::string why = "write failed (no space left on device?)";
+  if (out.fail() || !io::SyncPath(path.string(), &why)) {
+    throw std::runtime_error(path.string() + ": cannot write checkpoint file (" + why + ")");
+  }
+}
+
+std::string StateJson(const core::Rng& rng, const TrainerState& st) {
   nlohmann::json j;
   j["iteration"] = st.iteration;
   j["env_steps"] = st.env_steps;
@@ -260,34 +276,108 @@ void SaveCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& 
                      r.collision_rate, r.wall_time_s});
   }
   j["curve"] = curve;
-  std::ofstream(tmp / "state.json") << j.dump() << "\n";
-  fs::remove_all(old);
-  if (fs::exists(final_dir)) fs::rename(final_dir, old);
-  fs::rename(tmp, final_dir);
-  fs::remove_all(old);
+  return j.dump() + "\n";
 }
 
+void SaveCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& opt,
+                    torch::optim::Adam& critic_opt, const core::Rng& rng, const TrainerState& st) {
+  const std::string contents[] = {Serialize(net), Serialize(opt), Serialize(critic_opt),
+                                  StateJson(rng, st)};
+  const fs::path root = fs::path(dir) / "checkpoints";
+  const std::string name = io::Format("%08d", st.iteration);
+  const fs::path final_dir = root / name;
+  const fs::path tmp = root / (name + ".tmp." + std::to_string(::getpid()));
+  fs::create_directories(root);
+  fs::remove_all(tmp);
+  fs::create_directory(tmp);
+  nlohmann::json manifest;
+  manifest["format"] = 1;
+  manifest["directory"] = "checkpoints/" + name;
+  manifest["iteration"] = st.iteration;
+  for (int k = 0; k < 4; ++k) {
+    WriteDurably(tmp / kCheckpointFiles[k], contents[k]);
+    manifest["files"][kCheckpointFiles[k]] = {{"bytes", contents[k].size()},
+                                              {"crc32", io::Crc32(contents[k])}};
+  }
+  io::SyncPath(tmp.string(), nullptr);
+  // Only a directory no manifest names can sit here (left by a kill before the manifest).
+  fs::remove_all(final_dir);
+  fs::rename(tmp, final_dir);
+  io::SyncParentDirectory(final_dir.string());
+  io::WriteFileAtomically((fs::path(dir) / "checkpoint.json").string(), manifest.dump(2) + "\n");
+  for (const auto& entry : fs::directory_iterator(root)) {
+    if (entry.path().filename() != name) fs::remove_all(entry.path());
+  }
+}
+
+// Reads and checks the checkpoint the manifest names; false if there is no manifest. A
+// manifest or checkpoint that does not check out is bad input: ConfigError naming the file.
 bool LoadCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& opt,
                     torch::optim::Adam& critic_opt, core::Rng* rng, TrainerState* st) {
-  const fs::path cdir = fs::path(dir) / "checkpoint";
-  if (!fs::exists(cdir / "state.json")) return false;
-  torch::load(net, (cdir / "model.pt").string());
-  torch::load(opt, (cdir / "optimizer.pt").string());
-  torch::load(critic_opt, (cdir / "critic_optimizer.pt").string());
-  std::ifstream in(cdir / "state.json");
-  nlohmann::json j;
-  in >> j;
-  st->iteration = j["iteration"];
-  st->env_steps = j["env_steps"];
-  st->agent_steps = j["agent_steps"];
-  st->wall_time_s = j["wall_time_s"];
-  std::uint64_t s[4];
-  for (int i = 0; i < 4; ++i) s[i] = std::stoull(j["rng"][i].get<std::string>());
-  rng->set_state(s);
-  st->curve.clear();
-  for (const auto& r : j["curve"]) {
-    st->curve.push_back({r[0].get<std::int64_t>(), r[1].get<std::int64_t>(), r[2].get<double>(),
-                         r[3].get<double>(), r[4].get<double>(), r[5].get<double>()});
+  const std::string manifest_path = (fs::path(dir) / "checkpoint.json").string();
+  if (!fs::exists(manifest_path)) return false;
+  auto fail = [](const std::string& where, const std::string& what) {
+    throw io::ConfigError(where + ": " + what);
+  };
+  nlohmann::json manifest;
+  {
+    std::ifstream in(manifest_path);
+    manifest = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  }
+  if (manifest.is_discarded() || !manifest.is_object()) fail(manifest_path, "manifest: malformed JSON");
+  if (!manifest.contains("directory") || !manifest["directory"].is_string() ||
+      !manifest.contains("files") || !manifest["files"].is_object()) {
+    fail(manifest_path, "manifest: needs 'directory' and 'files'");
+  }
+  const std::string sub = manifest["directory"].get<std::string>();
+  if (sub.rfind("checkpoints/", 0) != 0 || sub.find("..") != std::string::npos) {
+    fail(manifest_path, "directory: value '" + sub + "' is not under checkpoints/");
+  }
+  std::string bytes[4];
+  for (int k = 0; k < 4; ++k) {
+    const fs::path file = fs::path(dir) / sub / kCheckpointFiles[k];
+    const auto& entry = manifest["files"][kCheckpointFiles[k]];
+    if (!entry.is_object() || !entry.contains("bytes") || !entry["bytes"].is_number_unsigned() ||
+        !entry.contains("crc32") || !entry["crc32"].is_number_unsigned()) {
+      fail(manifest_path, std::string("files.") + kCheckpointFiles[k] + ": missing size or CRC");
+    }
+    std::ifstream in(file, std::ios::binary);
+    if (!in) fail(file.string(), "checkpoint file: missing");
+    bytes[k].assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    if (bytes[k].size() != entry["bytes"].get<std::uint64_t>() ||
+        io::Crc32(bytes[k]) != entry["crc32"].get<std::uint64_t>()) {
+      fail(file.string(), "checkpoint file: size or CRC-32 differs from " + manifest_path +
+                              " (corrupt checkpoint)");
+    }
+  }
+  try {
+    std::istringstream model(bytes[0]), optimizer(bytes[1]), critic(bytes[2]);
+    torch::load(net, model);
+    torch::load(opt, optimizer);
+    torch::load(critic_opt, critic);
+  } catch (const c10::Error& e) {
+    const std::string what = e.what_without_backtrace();
+    fail((fs::path(dir) / sub).string(),
+         "checkpoint: does not match this training config (" + what.substr(0, what.find('\n')) + ")");
+  }
+  const std::string state_path = (fs::path(dir) / sub / "state.json").string();
+  try {
+    const nlohmann::json j = nlohmann::json::parse(bytes[3]);
+    st->iteration = j.at("iteration").get<int>();
+    st->env_steps = j.at("env_steps").get<std::int64_t>();
+    st->agent_steps = j.at("agent_steps").get<std::int64_t>();
+    st->wall_time_s = j.at("wall_time_s").get<double>();
+    std::uint64_t s[4];
+    for (int i = 0; i < 4; ++i) s[i] = std::stoull(j.at("rng").at(i).get<std::string>());
+    rng->set_state(s);
+    st->curve.clear();
+    for (const auto& r : j.at("curve")) {
+      st->curve.push_back({r.at(0).get<std::int64_t>(), r.at(1).get<std::int64_t>(),
+                           r.at(2).get<double>(), r.at(3).get<double>(), r.at(4).get<double>(),
+                           r.at(5).get<double>()});
+    }
+  } catch (const std::exception& e) {
+    fail(state_path, std::string("state: malformed (") + e.what() + ")");
   }
   return true;
 }
@@ -336,8 +426,18 @@ TrainConfig LoadTrainConfig(const std::string& path) {
   r.Read("critic_warmup_iterations", &c.critic_warmup_iterations, 0, 1000000);
   r.Read("freeze_normalizer", &c.freeze_normalizer);
   r.Finish();
-  if (c.gamma > 1.0) r.Fail("gamma", "must be <= 1");
-  if (c.gae_lambda > 1.0) r.Fail("gae_lambda", "must be <= 1");
+  auto in_unit = [&r](const char* key, double v, bool open_top) {
+    if (v < 0.0 || v > 1.0 || (open_top && v == 1.0)) {
+      r.Fail(key, "value " + std::to_string(v) + (open_top ? " must be in [0, 1)" : " must be in [0, 1]"));
+    }
+  };
+  in_unit("gamma", c.gamma, false);
+  in_unit("gae_lambda", c.gae_lambda, false);
+  // Adam divides by 1 - beta^t: beta = 1 is a division by zero, beta > 1 a sign flip.
+  in_unit("adam_beta1", c.adam_beta1, true);
+  in_unit("adam_beta2", c.adam_beta2, true);
+  // The expert's action is taken with probability beta / 2^round.
+  in_unit("dagger_beta", c.dagger_beta, false);
   return c;
 }
 
@@ -348,6 +448,23 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
   torch::set_num_threads(config.threads);
   const core::Model model = core::Model::Load(request.scenario);
   io::EnsureWritableDirectory(request.out_dir);
+  if (!request.resume && !fs::is_empty(request.out_dir)) {
+    // A fresh run must not mix its curve, policy and checkpoints with another run's.
+    if (!request.force) {
+      throw io::ConfigError("--out: " + request.out_dir +
+                            ": directory is not empty (another run's files); pass --resume to "
+                            "continue it, --force to replace it, or choose a new one");
+    }
+    for (const char* name : {"checkpoint.json", "checkpoints", "checkpoint", "checkpoint.tmp",
+                             "checkpoint.old", "policy.pt", "learning_curve.csv", "snapshots"}) {
+      fs::remove_all(fs::path(request.out_dir) / name);
+    }
+  }
+  if (request.resume && !fs::exists(fs::path(request.out_dir) / "checkpoint.json") &&
+      fs::exists(fs::path(request.out_dir) / "checkpoint")) {
+    throw io::ConfigError(request.out_dir + "/checkpoint: checkpoint: written by an older version "
+                          "without a manifest; cannot be verified, start a new run");
+  }
   torch::manual_seed(request.seed);
   PolicyNet net(MakeNetConfig(config));
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(config.learning_rate)
@@ -458,9 +575,13 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
       }
     }
     if (diverged || !AllFinite(net)) {
-      std::cerr << "error: training diverged at iteration " << st.iteration
-                << " (non-finite loss or parameters); the last good checkpoint in "
-                << request.out_dir << "/checkpoint is kept\n";
+      // Name a checkpoint only if one exists (from this run or the one it resumed).
+      const fs::path manifest = fs::path(request.out_dir) / "checkpoint.json";
+      std::cerr << "error: " << request.out_dir << ": training: diverged at iteration "
+                << st.iteration << " (non-finite loss or parameters); "
+                << (fs::exists(manifest) ? "the last good checkpoint, " + manifest.string() + ", is kept"
+                                         : std::string("no checkpoint was written yet"))
+                << "\n";
       outcome.diverged = true;
       break;
     }

@@ -71,6 +71,7 @@ struct TrainRequest {
   std::uint64_t seed = 1;
   std::string out_dir;
   bool resume = false;
+  bool force = false;                ///< without resume: replace another run's files in out_dir
   std::string bc_demos;              ///< demonstrations file for a warm start ("" = none)
   bool progress = true;              ///< one progress line per iteration on stderr
   core::Controller* expert = nullptr; ///< labels states for DAgger (not owned)

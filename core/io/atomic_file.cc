@@ -1,5 +1,8 @@
 #include "core/io/atomic_file.h"
 
+#include "core/io/config_reader.h"
+
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -14,7 +17,8 @@ AtomicFile::AtomicFile(std::string path, std::ios::openmode mode)
     : path_(std::move(path)), temp_path_(path_ + ".tmp." + std::to_string(::getpid())) {
   out_.open(temp_path_, mode | std::ios::out | std::ios::trunc);
   if (!out_) {
-    throw std::runtime_error(path_ + ": cannot open for writing (" + std::strerror(errno) + ")");
+    // The path the user named cannot be written (no such directory, no permission): bad input.
+    throw ConfigError(path_ + ": output file: cannot open for writing (" + std::strerror(errno) + ")");
   }
 }
 
@@ -27,15 +31,38 @@ AtomicFile::~AtomicFile() {
 
 void AtomicFile::Commit() {
   out_.flush();
-  const bool ok = bool(out_);
+  bool ok = bool(out_);
+  errno = 0;
   out_.close();
+  ok = ok && !out_.fail();
+  std::string why = errno ? std::strerror(errno) : "stream error, e.g. no space left on device";
+  // The data must be on disk before the rename makes it visible under the final name.
+  if (ok && !SyncPath(temp_path_, &why)) ok = false;
   if (!ok || std::rename(temp_path_.c_str(), path_.c_str()) != 0) {
-    const std::string why = std::strerror(errno);
+    if (ok) why = std::strerror(errno);
     std::remove(temp_path_.c_str());
     committed_ = true;
     throw std::runtime_error(path_ + ": writing failed (" + why + ")");
   }
   committed_ = true;
+  SyncParentDirectory(path_);
+}
+
+bool SyncPath(const std::string& path, std::string* why) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0 || ::fsync(fd) != 0) {
+    if (why) *why = std::strerror(errno);
+    if (fd >= 0) ::close(fd);
+    return false;
+  }
+  ::close(fd);
+  return true;
+}
+
+void SyncParentDirectory(const std::string& path) {
+  std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  if (parent.empty()) parent = ".";
+  SyncPath(parent.string(), nullptr);  // best effort: some file systems refuse fsync on dirs
 }
 
 void WriteFileAtomically(const std::string& path, const std::string& contents) {
@@ -48,12 +75,77 @@ void EnsureWritableDirectory(const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec || !std::filesystem::is_directory(dir)) {
-    throw std::runtime_error(dir + ": cannot create output directory (" +
-                             (ec ? ec.message() : std::string("not a directory")) + ")");
+    throw ConfigError(dir + ": output directory: cannot create (" +
+                      (ec ? ec.message() : std::string("exists and is not a directory")) + ")");
   }
   if (::access(dir.c_str(), W_OK) != 0) {
-    throw std::runtime_error(dir + ": output directory is not writable");
+    throw ConfigError(dir + ": output directory: not writable (" + std::strerror(errno) + ")");
   }
+}
+
+OutputDirectory::OutputDirectory(std::string dir, bool replace, const std::string& option)
+    : dir_(std::move(dir)), option_(option), replace_(replace) {
+  namespace fs = std::filesystem;
+  while (dir_.size() > 1 && dir_.back() == '/') dir_.pop_back();
+  if (dir_.empty()) throw ConfigError(option_ + ": value: empty path");
+  CheckTarget();
+  fs::path parent = fs::path(dir_).parent_path();
+  if (parent.empty()) parent = ".";
+  EnsureWritableDirectory(parent.string());
+  staging_ = dir_ + ".tmp." + std::to_string(::getpid());
+  std::error_code ec;
+  fs::remove_all(staging_, ec);
+  if (!fs::create_directory(staging_, ec)) {
+    throw ConfigError(staging_ + ": output directory: cannot create (" + ec.message() + ")");
+  }
+}
+
+void OutputDirectory::CheckTarget() const {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(dir_, ec);
+  if (!fs::exists(st)) return;
+  if (!fs::is_directory(st)) {
+    throw ConfigError(option_ + ": " + dir_ + ": exists and is not a directory");
+  }
+  if (!replace_ && !fs::is_empty(dir_, ec)) {
+    throw ConfigError(option_ + ": " + dir_ +
+                      ": directory is not empty (it holds another run's files); "
+                      "choose a new one or pass --force to replace it");
+  }
+}
+
+OutputDirectory::~OutputDirectory() {
+  if (!committed_) {
+    std::error_code ec;
+    std::filesystem::remove_all(staging_, ec);
+  }
+}
+
+void OutputDirectory::Commit() {
+  namespace fs = std::filesystem;
+  SyncPath(staging_, nullptr);
+  CheckTarget();  // another process may have filled it meanwhile
+  std::error_code ec;
+  std::string old;
+  if (fs::exists(fs::symlink_status(dir_, ec)) && !fs::is_empty(dir_, ec)) {
+    old = dir_ + ".old." + std::to_string(::getpid());
+    fs::remove_all(old, ec);
+    if (std::rename(dir_.c_str(), old.c_str()) != 0) {
+      throw std::runtime_error(dir_ + ": output directory: cannot move the old one aside (" +
+                               std::strerror(errno) + ")");
+    }
+  }
+  // rename() replaces an empty directory in one step.
+  if (std::rename(staging_.c_str(), dir_.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    if (!old.empty()) std::rename(old.c_str(), dir_.c_str());
+    throw std::runtime_error(dir_ + ": output directory: cannot rename " + staging_ +
+                             " into place (" + why + ")");
+  }
+  committed_ = true;
+  SyncParentDirectory(dir_);
+  if (!old.empty()) fs::remove_all(old, ec);
 }
 
 }  // namespace vp::io

@@ -18,7 +18,8 @@ class AtomicFile {
 
   std::ofstream& stream() { return out_; }
   const std::string& temp_path() const { return temp_path_; }
-  /// Flushes, closes and renames the temporary onto the final path.
+  /// Flushes, checks every write succeeded, fsyncs, closes and renames the temporary onto the
+  /// final path; throws (and removes the temporary) if anything failed (ENOSPC, EIO).
   void Commit();
 
  private:
@@ -28,10 +29,40 @@ class AtomicFile {
   bool committed_ = false;
 };
 
+/// fsync()s a file or directory; false (reason in `why`, if given) when that fails.
+bool SyncPath(const std::string& path, std::string* why);
+/// fsync()s the directory holding `path`, so that a rename into it survives a power cut.
+void SyncParentDirectory(const std::string& path);
+
 /// Writes a whole string atomically.
 void WriteFileAtomically(const std::string& path, const std::string& contents);
 
-/// Creates `dir` (and parents) if needed and checks it is writable; throws naming the dir.
+/// Creates `dir` (and parents) if needed and checks it is writable; throws ConfigError naming
+/// the dir (an output directory that cannot be written is bad input).
 void EnsureWritableDirectory(const std::string& dir);
+
+/// An output directory a command owns as a whole. Files go into a fresh staging directory
+/// `<dir>.tmp.<pid>` beside it; Commit() renames it onto `dir` in one step, so `dir` holds the
+/// files of exactly one run, never a mix. A non-empty `dir` is refused (ConfigError) unless
+/// `replace` (`--force`), in which case the old one is swapped out and deleted on Commit().
+/// Without Commit() the staging directory is removed.
+class OutputDirectory {
+ public:
+  OutputDirectory(std::string dir, bool replace, const std::string& option = "--out");
+  ~OutputDirectory();
+  OutputDirectory(const OutputDirectory&) = delete;
+  OutputDirectory& operator=(const OutputDirectory&) = delete;
+
+  /// Where to write now (the staging directory).
+  const std::string& staging() const { return staging_; }
+  const std::string& final_path() const { return dir_; }
+  void Commit();
+
+ private:
+  void CheckTarget() const;
+  std::string dir_, staging_, option_;
+  bool replace_ = false;
+  bool committed_ = false;
+};
 
 }  // namespace vp::io
