@@ -3,4 +3,6 @@
 add_library(vp_learning policy_net.cc trainer.cc behaviour_cloning.cc learned_controller.cc)
 add_library(vp::learning ALIAS vp_learning)
 target_include_directories(vp_learning PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
-target_link_libraries(vp_learning PUBLIC vp::core ${TORCH_LIBRARIES})
+# zlib: the policy loader inflates deflated zip records to check their CRC-32.
+find_package(ZLIB REQUIRED)
+target_link_libraries(vp_learning PUBLIC vp::core ${TORCH_LIBRARIES} PRIVATE ZLIB::ZLIB)

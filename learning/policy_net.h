@@ -77,6 +77,8 @@ class PolicyNetImpl : public torch::nn::Module {
 };
 TORCH_MODULE(PolicyNet);
 
+/// The policy file's bytes (a LibTorch zip archive), serialised in memory.
+std::string SerializePolicy(PolicyNet& net);
 /// Writes the net (parameters, buffers, architecture) atomically to `path`.
 void SavePolicy(PolicyNet& net, const std::string& path);
 /// Loads a policy file; throws io::ConfigError if missing, not a policy, of another encoder

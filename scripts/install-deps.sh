@@ -10,9 +10,10 @@ packages=(
   libboost-program-options-dev
   libfcl-dev libccd-dev liboctomap-dev libeigen3-dev
   coinor-libipopt-dev libcgal-dev libgmp-dev libmpfr-dev
-  libtorch-dev libopenblas0-pthread
+  libtorch-dev libopenblas0-pthread zlib1g-dev
   libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  clang
 )
 
 missing=()
