@@ -21,6 +21,9 @@ ScenarioConfig LoadScenarioConfig(const std::string& path) {
     a.Read("lo", &c.airspace_lo);
     a.Read("hi", &c.airspace_hi);
     a.Finish();
+    if (!(c.airspace_lo.cwiseAbs().maxCoeff() <= 1e4 && c.airspace_hi.cwiseAbs().maxCoeff() <= 1e4)) {
+      top.Fail("airspace", "coordinates must be within 1e4 m of the origin");
+    }
     for (int i = 0; i < 3; ++i) {
       if (!(c.airspace_lo[i] < c.airspace_hi[i])) {
         top.Fail("airspace", "lo must be below hi on every axis");

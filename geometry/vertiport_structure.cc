@@ -7,6 +7,17 @@
 #include <set>
 
 namespace vp::geometry {
+namespace {
+
+// Coordinates and sizes beyond 10 km are typos, and their squares would overflow nothing yet
+// lose every digit of the millimetre-scale clearances the simulator compares.
+constexpr double kMaxExtent = 1e4;
+
+void CheckExtent(const io::MapReader& r, const std::string& key, const Vec3& p) {
+  if (!(p.cwiseAbs().maxCoeff() <= kMaxExtent)) r.Fail(key, "coordinates must be within 1e4 m of the origin");
+}
+
+}  // namespace
 
 std::vector<Vec3> EntryRegion::GridPoints() const {
   std::vector<Vec3> points;
@@ -47,12 +58,15 @@ VertiportStructure VertiportStructure::Load(const std::string& path) {
       c.Fail("kind", "value '" + comp.kind + "' must be one of pad, frame, spine, base");
     }
     c.Require("center", &comp.shape.center);
+    CheckExtent(c, "center", comp.shape.center);
     Vec3 axis;
     c.Require("axis", &axis);
     if (!(axis.norm() > 1e-12)) c.Fail("axis", "zero-length axis");
     comp.shape.axis = axis.normalized();
     c.Require("radius", &comp.shape.radius, Bound::kPositive);
     c.Require("length", &comp.shape.length, Bound::kPositive);
+    if (comp.shape.radius > kMaxExtent) c.Fail("radius", "value must be <= 1e4 m");
+    if (comp.shape.length > kMaxExtent) c.Fail("length", "value must be <= 1e4 m");
     c.Finish();
     components.push_back(std::move(comp));
   }
@@ -75,6 +89,7 @@ VertiportStructure VertiportStructure::Load(const std::string& path) {
       p.Fail("pad", "value '" + pad_name + "' has two landing points");
     }
     p.Require("point", &pad.landing_point);
+    CheckExtent(p, "point", pad.landing_point);
     p.Finish();
     pads.push_back(pad);
   }
@@ -86,6 +101,18 @@ VertiportStructure VertiportStructure::Load(const std::string& path) {
   r.Require("size_y", &region.size_y, Bound::kNonNegative);
   r.Require("grid_x", &region.grid_x, 1, 1000);
   r.Require("grid_y", &region.grid_y, 1, 1000);
+  CheckExtent(r, "center", region.center);
+  if (region.size_x > kMaxExtent) r.Fail("size_x", "value must be <= 1e4 m");
+  if (region.size_y > kMaxExtent) r.Fail("size_y", "value must be <= 1e4 m");
+  // Every UAV is promised its own start point: a grid of several points needs room to spread.
+  if (region.grid_x > 1 && !(region.size_x > 0.0)) {
+    r.Fail("size_x", "value 0 with grid_x " + std::to_string(region.grid_x) +
+                         " puts distinct grid points at one place; must be > 0");
+  }
+  if (region.grid_y > 1 && !(region.size_y > 0.0)) {
+    r.Fail("size_y", "value 0 with grid_y " + std::to_string(region.grid_y) +
+                         " puts distinct grid points at one place; must be > 0");
+  }
   r.Finish();
   top.Finish();
 
@@ -96,6 +123,16 @@ VertiportStructure VertiportStructure::Load(const std::string& path) {
     if (d.signed_distance <= 0.0) {
       throw io::ConfigError(path + ": landing_points[" + std::to_string(i) +
                             "].point: lies inside component '" +
+                            s.components_[d.component].name + "'");
+    }
+  }
+  for (std::size_t i = 0; i < s.region_points_.size(); ++i) {
+    const StructureDistance d = s.PointDistance(s.region_points_[i]);
+    if (d.signed_distance <= 0.0) {
+      const Vec3& q = s.region_points_[i];
+      throw io::ConfigError(path + ": region_a: grid point " + std::to_string(i) + " (" +
+                            std::to_string(q.x()) + ", " + std::to_string(q.y()) + ", " +
+                            std::to_string(q.z()) + ") lies inside component '" +
                             s.components_[d.component].name + "'");
     }
   }
@@ -114,7 +151,9 @@ StructureDistance VertiportStructure::PointDistance(const Vec3& p) const {
   best.signed_distance = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < components_.size(); ++i) {
     const double d = PointCylinderSignedDistance(p, components_[i].shape);
-    if (d < best.signed_distance) {
+    // `best.component < 0`: the first component is the answer until a nearer one is found,
+    // so an overflowing (inf) or NaN distance can never leave the index at -1.
+    if (best.component < 0 || d < best.signed_distance) {
       best.signed_distance = d;
       best.component = static_cast<int>(i);
     }
