@@ -1,6 +1,9 @@
 #include "core/io/config_reader.h"
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -8,11 +11,29 @@
 namespace vp::io {
 namespace {
 
+constexpr std::uintmax_t kMaxYamlBytes = 16u << 20;
+
+// The value as it appears in a one-line message: newlines escaped, at most 80 characters.
 std::string Scalar(const YAML::Node& node) {
-  if (node.IsScalar()) return "'" + node.Scalar() + "'";
-  std::ostringstream out;
-  out << node;
-  return "'" + out.str() + "'";
+  std::string text;
+  if (node.IsScalar()) {
+    text = node.Scalar();
+  } else {
+    YAML::Emitter out;
+    out << YAML::Flow << node;
+    text = out.good() ? out.c_str() : "(unprintable)";
+  }
+  std::string shown;
+  for (char c : text) {
+    if (shown.size() >= 80) {
+      shown += "...";
+      break;
+    }
+    if (c == '\n') shown += "\\n";
+    else if (c == '\r') shown += "\\r";
+    else shown += c;
+  }
+  return "'" + shown + "'";
 }
 
 std::string BoundText(Bound bound) {
@@ -34,15 +55,24 @@ bool Satisfies(double value, Bound bound) {
 }  // namespace
 
 YAML::Node LoadYamlFile(const std::string& path) {
+  // A directory opens as a stream on Linux and reads as an empty document: say what it is.
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw ConfigError(path + ": file: is a directory, not a YAML file");
+  }
   std::ifstream in(path);
-  if (!in) throw ConfigError(path + ": cannot open file for reading");
+  if (!in) throw ConfigError(path + ": file: cannot open for reading (" + std::strerror(errno) + ")");
+  if (std::filesystem::file_size(path, ec) > kMaxYamlBytes) {
+    throw ConfigError(path + ": file: larger than 16 MiB, not a configuration file");
+  }
   try {
     YAML::Node node = YAML::Load(in);
-    if (!node.IsMap()) throw ConfigError(path + ": top level must be a mapping of fields");
+    if (in.bad()) throw ConfigError(path + ": file: read error");
+    if (!node.IsMap()) throw ConfigError(path + ": top level: must be a mapping of fields");
     return node;
   } catch (const YAML::Exception& e) {
-    throw ConfigError(path + ": malformed YAML at line " + std::to_string(e.mark.line + 1) +
-                      ": " + e.msg);
+    throw ConfigError(path + ": line " + std::to_string(e.mark.line + 1) + ": malformed YAML: " +
+                      e.msg);
   }
 }
 
@@ -56,9 +86,19 @@ void CheckNumber(double value, Bound bound, const std::string& where) {
 
 MapReader::MapReader(const YAML::Node& node, std::string file, std::string path)
     : node_(node), file_(std::move(file)), path_(std::move(path)) {
+  const std::string where = path_.empty() ? "top level" : path_;
   if (!node_.IsMap()) {
-    throw ConfigError(file_ + ": " + (path_.empty() ? "top level" : path_) +
-                      ": expected a mapping of fields, got " + Scalar(node_));
+    throw ConfigError(file_ + ": " + where + ": expected a mapping of fields, got " + Scalar(node_));
+  }
+  // yaml-cpp keeps duplicate keys and answers lookups with the first: a second value of a field
+  // would be ignored without a word. Keys must also be plain scalars to name a field at all.
+  std::set<std::string> seen;
+  for (const auto& kv : node_) {
+    if (!kv.first.IsScalar()) {
+      throw ConfigError(file_ + ": " + where + ": key " + Scalar(kv.first) +
+                        " must be a plain field name");
+    }
+    if (!seen.insert(kv.first.Scalar()).second) Fail(kv.first.Scalar(), "duplicate key");
   }
 }
 
@@ -178,7 +218,7 @@ std::vector<MapReader> MapReader::ChildList(const std::string& key) {
 
 void MapReader::Finish() const {
   for (const auto& kv : node_) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = kv.first.Scalar();
     if (!known_.count(key)) Fail(key, "unknown field");
   }
 }
