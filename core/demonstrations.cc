@@ -3,6 +3,7 @@
 #include "core/io/atomic_file.h"
 #include "core/io/config_reader.h"
 
+#include <cmath>
 #include <cstring>
 #include <fstream>
 
@@ -30,9 +31,16 @@ class Reader {
     offset_ += sizeof(T);
     return v;
   }
+  /// Reads n floats; NaN or infinity is an error (it would poison every gradient of training).
   void GetFloats(float* out, std::size_t n, const char* what) {
     in_.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n * sizeof(float)));
     if (!in_) Fail(std::string("truncated while reading ") + what);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!std::isfinite(out[i])) {
+        offset_ += i * sizeof(float);
+        Fail(std::string(what) + ": value " + std::to_string(out[i]) + " is not finite");
+      }
+    }
     offset_ += n * sizeof(float);
   }
   [[noreturn]] void Fail(const std::string& what) const {
@@ -151,6 +159,11 @@ Demonstrations ReadDemonstrations(const std::string& path) {
     r.episode = in.Get<std::int64_t>("episode");
     r.uav = in.Get<std::int32_t>("uav");
     r.step = in.Get<std::int32_t>("step");
+    if (r.episode < 0 || r.uav < 0 || r.uav >= 1000 || r.step < 0) {
+      in.Fail("record " + std::to_string(k) + ": episode " + std::to_string(r.episode) + ", uav " +
+              std::to_string(r.uav) + ", step " + std::to_string(r.step) +
+              " out of range (>= 0, uav < 1000)");
+    }
     const auto mission = in.Get<std::uint8_t>("mission");
     if (mission > 1) in.Fail("mission type " + std::to_string(mission) + " is not 0 or 1");
     r.mission = mission == 0 ? MissionType::kLanding : MissionType::kTakeoff;

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <functional>
 #include <map>
+#include <set>
 #include <sstream>
 
 namespace vp::planners {
@@ -193,10 +194,15 @@ OmplConfig ParseOmplControllerName(const std::string& name) {
     throw ConfigError("--controller: unknown OMPL planner '" + part + "' in '" + name +
                       "' (known: " + KnownOmplPlannersText() + ")");
   }
+  std::set<std::string> given;
   while (std::getline(parts, part, ',')) {
     const auto eq = part.find('=');
     if (eq == std::string::npos) {
       throw ConfigError("--controller: option '" + part + "' in '" + name + "' is not key=value");
+    }
+    // Repeated options would silently keep only one value.
+    if (!given.insert(part.substr(0, eq)).second) {
+      throw ConfigError("--controller: " + part.substr(0, eq) + ": option given twice in '" + name + "'");
     }
     SetOmplConfigField(part.substr(0, eq), part.substr(eq + 1), &config);
   }
