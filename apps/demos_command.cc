@@ -24,8 +24,10 @@ void RegisterDemos(CLI::App* root, CommandList* commands) {
   CLI::App* app = root->add_subcommand("demos", "Record expert demonstrations for behaviour cloning");
   app->add_option("--controller", args->controller, "expert controller, e.g. ompl:SST or potential")->required();
   app->add_option("--scenario", args->scenario, "scenario file")->required();
-  app->add_option("--episodes", args->episodes, "episodes to fly")->capture_default_str();
-  app->add_option("--seed", args->seed, "episode seed")->capture_default_str();
+  app->add_option("--episodes", args->episodes, "episodes to fly")
+      ->check(CountValidator(1, kMaxEpisodes))
+      ->capture_default_str();
+  app->add_option("--seed", args->seed, "episode seed")->check(SeedValidator())->capture_default_str();
   app->add_option("--out", args->out, "demonstrations file to write")->required();
   commands->push_back({app, [args]() {
     if (args->episodes <= 0) {

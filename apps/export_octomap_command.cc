@@ -45,10 +45,12 @@ void RegisterExportOctomap(CLI::App* root, CommandList* commands) {
   CLI::App* app = root->add_subcommand(
       "export-octomap", "Write the structure, inflated, as an OctoMap binary file (.bt)");
   app->add_option("--out", args->out, "OctoMap file to write (.bt)")->required();
-  app->add_option("--resolution", args->occupancy.resolution, "voxel edge, m (> 0)")
+  app->add_option("--resolution", args->occupancy.resolution, "voxel edge, m, in [0.001, 10]")
+      ->check(RealRange(1e-3, 10.0))
       ->capture_default_str();
   app->add_option("--inflate", args->occupancy.inflate,
-                  "margin added to every component, m (>= 0)")
+                  "margin added to every component, m, in [0, 10]")
+      ->check(RealRange(0.0, 10.0))
       ->capture_default_str();
   app->add_option("--vertiport", args->vertiport, "vertiport structure file")
       ->capture_default_str();

@@ -2,6 +2,8 @@
 
 #include "apps/command.h"
 #include "core/io/config_reader.h"
+#include "core/io/format.h"
+#include "core/io/point_line.h"
 #include "geometry/vertiport_structure.h"
 
 #include <cmath>
@@ -22,22 +24,14 @@ void RegisterGeometryDistances(CLI::App* root, CommandList* commands) {
     const geometry::VertiportStructure structure = geometry::VertiportStructure::Load(*path);
     std::string line;
     long line_no = 0;
-    char buf[64];
     while (std::getline(std::cin, line)) {
       ++line_no;
       if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-      std::istringstream in(line);
-      double x, y, z;
-      std::string extra;
-      if (!(in >> x >> y >> z) || (in >> extra) || !std::isfinite(x) || !std::isfinite(y) ||
-          !std::isfinite(z)) {
-        std::cout.flush();
-        throw io::ConfigError("stdin: line " + std::to_string(line_no) +
-                              ": expected three finite numbers 'x y z', got '" + line + "'");
-      }
-      const geometry::StructureDistance d = structure.PointDistance({x, y, z});
-      std::snprintf(buf, sizeof(buf), "%.17g", d.signed_distance);
-      std::cout << buf << ' ' << structure.components()[d.component].name << '\n';
+      const geometry::StructureDistance d =
+          structure.PointDistance(io::ParsePointLine(line, line_no, "stdin"));
+      std::cout << io::Format("%.17g", d.signed_distance) << ' '
+                << structure.components()[d.component].name << '\n';
+      if (!std::cout) return 1;  // main() reports the failed write
     }
     return 0;
   }});

@@ -4,8 +4,12 @@
 #include "core/io/config_reader.h"
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <exception>
 #include <iostream>
+#include <new>
+#include <string>
 #include <utility>
 
 namespace vp::apps {
@@ -27,29 +31,75 @@ std::vector<RegisterFn> RegisteredCommands() {
   return out;
 }
 
+std::string OneLine(const std::string& text) {
+  // Library messages may carry a backtrace (LibTorch) or several lines (CLI11): the user gets
+  // the first line only, with no trailing blanks.
+  std::string line = text.substr(0, text.find('\n'));
+  while (!line.empty() && (line.back() == ' ' || line.back() == '\r')) line.pop_back();
+  return line;
+}
+
 }  // namespace vp::apps
+
+namespace {
+
+// "vertiport run" for the subcommand the user typed, "vertiport" before one was recognised.
+std::string CommandName(const CLI::App& root) {
+  for (const CLI::App* sub : root.get_subcommands()) return "vertiport " + sub->get_name();
+  return "vertiport";
+}
+
+// Flushes stdout and reports a failed write (a full disk, a closed pipe): output that did not
+// arrive must not end in exit code 0.
+int CheckStdout(int code) {
+  errno = 0;
+  std::cout.flush();
+  if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout)) {
+    std::cerr << "error: stdout: write: " << (errno ? std::strerror(errno) : "failed") << "\n";
+    return code == 0 ? 1 : code;
+  }
+  return code;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App root{"Vertiport testbed: multi-UAV takeoff and landing at portable vertiports"};
   root.require_subcommand(1);
+  // An option given twice is an error, not "the last one wins": subcommands inherit this.
+  root.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::Throw);
   vp::apps::CommandList commands;
   for (vp::apps::RegisterFn fn : vp::apps::RegisteredCommands()) fn(&root, &commands);
 
   try {
     root.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return root.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return root.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return root.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // Command-line mistakes are bad input like any other: exit 2, one line.
+    std::cerr << "error: " << CommandName(root) << ": command line: "
+              << vp::apps::OneLine(e.what()) << " (see --help)\n";
+    return 2;
   }
   // Bad user input exits 2, anything else that went wrong exits 1; both as one line.
   try {
     for (const vp::apps::Command& c : commands) {
-      if (c.app->parsed()) return c.run();
+      if (c.app->parsed()) return CheckStdout(c.run());
     }
   } catch (const vp::io::ConfigError& e) {
-    std::cerr << "error: " << e.what() << "\n";
+    CheckStdout(2);
+    std::cerr << "error: " << vp::apps::OneLine(e.what()) << "\n";
     return 2;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "error: " << CommandName(root) << ": out of memory\n";
+    return 1;
   } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
+    CheckStdout(1);
+    std::cerr << "error: " << vp::apps::OneLine(e.what()) << "\n";
     return 1;
   }
   return 1;

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <set>
 #include <sstream>
 
 namespace vp::apps {
@@ -40,9 +41,13 @@ int RunPlanBench(const PlanBenchArgs& args) {
   o.time_s = args.time_s;
   o.seed = args.seed;
   o.out = args.out;
+  std::set<std::string> given;
   for (const std::string& kv : args.options) {
     const auto eq = kv.find('=');
     if (eq == std::string::npos) throw io::ConfigError("--set: '" + kv + "' is not key=value");
+    if (!given.insert(kv.substr(0, eq)).second) {
+      throw io::ConfigError("--set: " + kv.substr(0, eq) + ": option given twice");
+    }
     planners::SetOmplConfigField(kv.substr(0, eq), kv.substr(eq + 1), &o.config);
   }
   const planners::PlannerBenchmarkReport report = planners::RunPlannerBenchmark(model, o);
@@ -61,9 +66,13 @@ void RegisterPlanBench(CLI::App* root, CommandList* commands) {
   app->add_option("--scenario", args->scenario, "scenario file")->capture_default_str();
   app->add_option("--planners", args->planners, "comma-separated planners (RRT, SST, KPIECE1, EST, PDST)")
       ->capture_default_str();
-  app->add_option("--queries", args->queries, "runs per planner, one query each")->capture_default_str();
-  app->add_option("--time", args->time_s, "time limit per run, s")->capture_default_str();
-  app->add_option("--seed", args->seed, "seed of the query episodes")->capture_default_str();
+  app->add_option("--queries", args->queries, "runs per planner, one query each")
+      ->check(CountValidator(1, 100000))
+      ->capture_default_str();
+  app->add_option("--time", args->time_s, "time limit per run, s")
+      ->check(RealRange(1e-3, 3600.0))
+      ->capture_default_str();
+  app->add_option("--seed", args->seed, "seed of the query episodes")->check(SeedValidator())->capture_default_str();
   app->add_option("--out", args->out, "OMPL benchmark log file (.log)")->required();
   app->add_option("--set", args->options, "planner option key=value (OmplConfig field), repeatable");
   commands->push_back({app, [args]() { return RunPlanBench(*args); }});

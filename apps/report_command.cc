@@ -4,6 +4,7 @@
 #include "apps/command.h"
 #include "core/io/atomic_file.h"
 #include "core/io/config_reader.h"
+#include "core/io/format.h"
 
 #include <nlohmann/json.hpp>
 
@@ -28,10 +29,8 @@ nlohmann::json ReadSummary(const std::string& dir) {
 }
 
 std::string Pct(const nlohmann::json& rate) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.1f [%.1f, %.1f]", 100.0 * rate["rate"].get<double>(),
-                100.0 * rate["ci95"][0].get<double>(), 100.0 * rate["ci95"][1].get<double>());
-  return buf;
+  return io::Format("%.1f [%.1f, %.1f]", 100.0 * rate.at("rate").get<double>(),
+                100.0 * rate.at("ci95").at(0).get<double>(), 100.0 * rate.at("ci95").at(1).get<double>());
 }
 
 std::string Table(const std::vector<std::string>& dirs) {
@@ -39,22 +38,26 @@ std::string Table(const std::vector<std::string>& dirs) {
   out << "| controller | safety | missions | success % [95 % CI] | collision % | uav-uav | "
          "uav-structure | uav-nce | timeout % | arrival s (mean ± std) | median | p5-p95 | "
          "wall s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-  char buf[512];
   for (const std::string& dir : dirs) {
     const nlohmann::json j = ReadSummary(dir);
-    const auto& r = j["rates"];
-    const auto& a = j["arrival_time_s"];
-    std::snprintf(buf, sizeof(buf),
-                  "| %s | %s | %lld | %s | %s | %.1f | %.1f | %.1f | %.1f | %.1f ± %.1f | %.1f | "
-                  "%.1f-%.1f | %.1f |\n",
-                  j["controller"].get<std::string>().c_str(), j["safety"].get<std::string>().c_str(),
-                  (long long)j["uav_missions"].get<std::int64_t>(), Pct(r["success"]).c_str(),
-                  Pct(r["collision"]).c_str(), 100.0 * r["uav_uav"]["rate"].get<double>(),
-                  100.0 * r["uav_structure"]["rate"].get<double>(),
-                  100.0 * r["uav_nce"]["rate"].get<double>(), 100.0 * r["timeout"]["rate"].get<double>(),
-                  a["mean"].get<double>(), a["std"].get<double>(), a["median"].get<double>(),
-                  a["p5"].get<double>(), a["p95"].get<double>(), j["wall_time_s"].get<double>());
-    out << buf;
+    // Fields are read with at(): a missing or mistyped field is the file's fault, said as such.
+    try {
+      const auto& r = j.at("rates");
+      const auto& a = j.at("arrival_time_s");
+      out << io::Format(
+                    "| %s | %s | %lld | %s | %s | %.1f | %.1f | %.1f | %.1f | %.1f ± %.1f | %.1f | "
+                    "%.1f-%.1f | %.1f |\n",
+                    j.at("controller").get<std::string>().c_str(), j.at("safety").get<std::string>().c_str(),
+                    (long long)j.at("uav_missions").get<std::int64_t>(), Pct(r.at("success")).c_str(),
+                    Pct(r.at("collision")).c_str(), 100.0 * r.at("uav_uav").at("rate").get<double>(),
+                    100.0 * r.at("uav_structure").at("rate").get<double>(),
+                    100.0 * r.at("uav_nce").at("rate").get<double>(), 100.0 * r.at("timeout").at("rate").get<double>(),
+                    a.at("mean").get<double>(), a.at("std").get<double>(), a.at("median").get<double>(),
+                    a.at("p5").get<double>(), a.at("p95").get<double>(), j.at("wall_time_s").get<double>());
+    } catch (const nlohmann::json::exception& e) {
+      throw io::ConfigError(dir + "/summary.json: field: " + e.what() +
+                            " (not a summary.json of `vertiport run`)");
+    }
   }
   out << "| *paper: NNO* | none | 600 | 79.5 | 20.5 | | | | | 12.3 ± 1.2 | 12.3 | | |\n"
          "| *paper: DREAM* | none | 600 | 91.5 | 8.5 | | | | | 11.8 ± 1.1 | 11.8 | | |\n"

@@ -5,6 +5,7 @@
 #include "apps/controller_factory.h"
 #include "core/io/atomic_file.h"
 #include "core/io/config_reader.h"
+#include "core/io/format.h"
 #include "core/metrics.h"
 #include "core/runner.h"
 #include "core/trajectory_recorder.h"
@@ -32,6 +33,7 @@ struct RunArgs {
   bool seed_given = false;
   std::string out;
   bool record = false;
+  bool force = false;
 };
 
 std::string Outcome(const core::MissionRecord& m) {
@@ -50,16 +52,11 @@ void WriteEpisodesCsv(const std::string& path, const core::Model& model, const c
   std::ostream& out = file.stream();
   out << "episode,uav,mission,outcome,collision_partner,arrival_time_s,boundary_exits,"
          "min_clearance_m,reward\n";
-  char buf[128];
   for (const core::MissionRecord& m : run.missions) {
     out << m.episode << ',' << m.uav << ',' << core::ToString(m.type) << ',' << Outcome(m) << ','
         << Partner(model, m) << ',';
-    if (m.arrival_time_s >= 0) {
-      std::snprintf(buf, sizeof(buf), "%.1f", m.arrival_time_s);
-      out << buf;
-    }
-    std::snprintf(buf, sizeof(buf), ",%d,%.6f,%.1f\n", m.boundary_exits, m.min_clearance_m, m.reward);
-    out << buf;
+    if (m.arrival_time_s >= 0) out << io::Format("%.1f", m.arrival_time_s);
+    out << io::Format(",%d,%.6f,%.1f\n", m.boundary_exits, m.min_clearance_m, m.reward);
   }
   file.Commit();
 }
@@ -85,9 +82,6 @@ class ProgressBar {
 };
 
 int Run(const RunArgs& args) {
-  if (args.episodes <= 0) {
-    throw io::ConfigError("--episodes: value " + std::to_string(args.episodes) + " must be > 0");
-  }
   const core::Model model = core::Model::Load(args.scenario);
   std::unique_ptr<core::Controller> controller = MakeController(args.controller, model);
   if (args.safety == "ipopt") {
@@ -95,11 +89,13 @@ int Run(const RunArgs& args) {
     safety_config.fallback = safety::ParseFallbackMode(args.safety_fallback);
     controller = std::make_unique<safety::SafetyLayer>(std::move(controller), safety_config);
   }
-  io::EnsureWritableDirectory(args.out);
+  // The run owns --out: everything goes to a staging directory renamed into place at the end.
+  io::OutputDirectory out_dir(args.out, args.force);
+  const std::string staging = out_dir.staging();
 
   std::unique_ptr<core::TrajectoryRecorder> recorder;
   if (args.record) {
-    const std::string dir = args.out + "/trajectories";
+    const std::string dir = staging + "/trajectories";
     io::EnsureWritableDirectory(dir);
     recorder = std::make_unique<core::TrajectoryRecorder>(dir, model.config().name, controller->name());
   }
@@ -130,8 +126,9 @@ int Run(const RunArgs& args) {
   }
   j["controller_stats"] = stats;
 
-  WriteEpisodesCsv(args.out + "/episodes.csv", model, run);
-  io::WriteFileAtomically(args.out + "/summary.json", j.dump(2) + "\n");
+  WriteEpisodesCsv(staging + "/episodes.csv", model, run);
+  io::WriteFileAtomically(staging + "/summary.json", j.dump(2) + "\n");
+  out_dir.Commit();
   std::cout << core::FormatSummaryTable(
       summary, run,
       controller->name() + " on " + model.config().name + ": " + std::to_string(args.episodes) +
@@ -156,11 +153,17 @@ void RegisterRun(CLI::App* root, CommandList* commands) {
                   "with --safety ipopt: action when no safe one is found")
       ->check(CLI::IsMember({"nominal", "brake"}))
       ->capture_default_str();
-  app->add_option("--episodes", args->episodes, "number of episodes")->capture_default_str();
+  app->add_option("--episodes", args->episodes, "number of episodes")
+      ->check(CountValidator(1, kMaxEpisodes))
+      ->capture_default_str();
   app->add_option("--seed", args->seed, "episode seed (default: the scenario's)")
+      ->check(SeedValidator())
       ->each([args](const std::string&) { args->seed_given = true; });
   app->add_option("--out", args->out, "output directory")->required();
   app->add_flag("--record", args->record, "write one trajectory JSONL per episode");
+  app->add_flag("--force", args->force,
+                "replace a non-empty --out directory (otherwise refused; the new run's files "
+                "replace it as a whole)");
   commands->push_back({app, [args]() { return Run(*args); }});
 }
 

@@ -25,11 +25,15 @@ void RegisterTrain(CLI::App* root, CommandList* commands) {
   CLI::App* app = root->add_subcommand("train", "Train a DREAM (DeepSet) or NNO policy with PPO-GAE");
   app->add_option("--algo", args->algo, "dream | nno")->check(CLI::IsMember({"dream", "nno"}))->required();
   app->add_option("--scenario", args->request.scenario, "scenario file")->required();
-  app->add_option("--steps", args->request.env_steps, "environment steps to train for")->required();
-  app->add_option("--seed", args->request.seed, "training seed")->capture_default_str();
+  app->add_option("--steps", args->request.env_steps, "environment steps to train for")
+      ->check(CountValidator(1, 10'000'000'000LL))
+      ->required();
+  app->add_option("--seed", args->request.seed, "training seed")->check(SeedValidator())->capture_default_str();
   app->add_option("--out", args->request.out_dir, "output directory")->required();
   app->add_option("--config", args->config, "training config YAML (default: Table I values)");
-  app->add_flag("--resume", args->request.resume, "continue from OUT/checkpoint");
+  app->add_flag("--resume", args->request.resume, "continue from the checkpoint OUT/checkpoint.json names");
+  app->add_flag("--force", args->request.force,
+                "without --resume: replace another run's files in a non-empty --out");
   app->add_option("--bc", args->request.bc_demos, "demonstrations file for a behaviour-cloning warm start");
   app->add_option("--expert", args->expert, "expert controller for DAgger rounds (config dagger_rounds)");
   commands->push_back({app, [args]() {

@@ -16,10 +16,14 @@ void RegisterValidateGeometry(CLI::App* root, CommandList* commands) {
       "validate-geometry",
       "Random sphere/cylinder configurations through the closed form, FCL and CGAL exact "
       "arithmetic; exit code 0 only if the closed form agrees with CGAL");
-  app->add_option("--samples", options->samples, "number of random configurations, > 0")
+  app->add_option("--samples", options->samples, "number of random configurations")
+      ->check(CountValidator(1, 1'000'000'000LL))
       ->capture_default_str();
-  app->add_option("--seed", options->seed, "random seed")->capture_default_str();
-  app->add_option("--delta", options->delta, "collision margin delta, m, >= 0")
+  app->add_option("--seed", options->seed, "random seed")->check(SeedValidator())->capture_default_str();
+  // The margin is sampled around the structure's metre scale; beyond 10 m the exact reference's
+  // numbers grow huge (GMP runs for minutes) and the cases say nothing about the vertiport.
+  app->add_option("--delta", options->delta, "collision margin delta, m, in [0, 10]")
+      ->check(RealRange(0.0, 10.0))
       ->capture_default_str();
   commands->push_back({app, [options]() {
     if (options->samples <= 0) {

@@ -27,7 +27,7 @@ fly() {  # fly <name> <controller> [run options...]
   shift 2
   echo "-- $name"
   "$bin" run --scenario data/scenarios/paper.yaml --controller "$controller" \
-    --episodes "$episodes" --seed 1 --out "$out/run_$name" "$@"
+    --episodes "$episodes" --seed 1 --out "$out/run_$name" --force "$@"
   runs+=("$out/run_$name")
 }
 fly straight straight
