@@ -61,7 +61,7 @@ YAML::Node LoadYamlFile(const std::string& path) {
     throw ConfigError(path + ": file: is a directory, not a YAML file");
   }
   std::ifstream in(path);
-  if (!in) throw ConfigError(path + ": file: cannot open for reading (" + std::strerror(errno) + ")");
+  if (!in) throw ConfigError(path + ": cannot open file for reading (" + std::strerror(errno) + ")");
   if (std::filesystem::file_size(path, ec) > kMaxYamlBytes) {
     throw ConfigError(path + ": file: larger than 16 MiB, not a configuration file");
   }
@@ -71,7 +71,7 @@ YAML::Node LoadYamlFile(const std::string& path) {
     if (!node.IsMap()) throw ConfigError(path + ": top level: must be a mapping of fields");
     return node;
   } catch (const YAML::Exception& e) {
-    throw ConfigError(path + ": line " + std::to_string(e.mark.line + 1) + ": malformed YAML: " +
+    throw ConfigError(path + ": malformed YAML at line " + std::to_string(e.mark.line + 1) + ": " +
                       e.msg);
   }
 }
