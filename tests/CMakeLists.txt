@@ -23,3 +23,10 @@ endif()
 if(VP_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+
+# The binary against hostile inputs, one group per class of failure (tests/cli/hostile_inputs.sh).
+if(TARGET vertiport)
+  add_test(NAME cli_hostile_inputs
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile_inputs.sh $<TARGET_FILE:vertiport>
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endif()

@@ -222,6 +222,80 @@ TEST_F(PolicyFileTest, WrongKindMissingAndGarbageFilesAreRefused) {
   EXPECT_EQ(MakeLearnedController("potential"), nullptr);
 }
 
+// Hostile policy files (class: bad architecture records, tensor shapes and values, corrupt
+// containers): each is refused with a ConfigError naming the file and the field, before any
+// allocation the record asks for.
+void ExpectRefused(const std::string& path, const std::string& field) {
+  try {
+    LoadPolicy(path, nullptr);
+    ADD_FAILURE() << path << " loaded";
+  } catch (const io::ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind(path + ": ", 0), 0u) << what;
+    EXPECT_NE(what.find(field), std::string::npos) << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+  }
+}
+
+TEST_F(PolicyFileTest, HostileArchitectureRecordsAreRefusedBeforeAllocation) {
+  struct Case { int index; std::int64_t value; const char* field; };
+  const Case cases[] = {{5, 0, "embedding"}, {5, -5, "embedding"}, {5, 4'000'000'000'000, "embedding"},
+                        {3, 0, "hidden1"},  {4, 1 << 20, "hidden2"}, {6, 0, "nno_k"},
+                        {1, 7, "encoder"},  {2, -1, "pooling"},     {0, 2, "version"}};
+  int k = 0;
+  for (const Case& c : cases) {
+    torch::manual_seed(1);
+    PolicyNet net{NetConfig{}};
+    for (auto& b : net->named_buffers()) {
+      if (b.key() == "arch") b.value()[c.index].fill_(c.value);
+    }
+    const std::string path = Path("arch" + std::to_string(k++) + ".pt");
+    SavePolicy(net, path);
+    ExpectRefused(path, c.field);
+  }
+}
+
+TEST_F(PolicyFileTest, HostileTensorsAreRefused) {
+  auto save_with = [&](const std::string& name, const std::function<void(PolicyNet&)>& edit) {
+    torch::manual_seed(1);
+    PolicyNet net{NetConfig{}};
+    edit(net);
+    SavePolicy(net, Path(name));
+    return Path(name);
+  };
+  auto buffer = [](PolicyNet& net, const std::string& key) {
+    for (auto& b : net->named_buffers()) if (b.key() == key) return b.value();
+    for (auto& b : net->named_parameters()) if (b.key() == key) return b.value();
+    throw std::runtime_error("no tensor " + key);
+  };
+  torch::NoGradGuard no_grad;
+  ExpectRefused(save_with("nan.pt", [&](PolicyNet& n) { buffer(n, "actor.0.weight")[0][0] = NAN; }),
+                "actor.0.weight: holds NaN");
+  ExpectRefused(save_with("var.pt", [&](PolicyNet& n) { buffer(n, "ego_var")[2] = -1.0; }), "ego_var");
+  ExpectRefused(save_with("inf.pt", [&](PolicyNet& n) { buffer(n, "log_std")[1] = INFINITY; }), "log_std");
+  // A tensor of the wrong shape: the record says embedding 10, phi's last layer has 12 rows.
+  ExpectRefused(save_with("shape.pt", [&](PolicyNet& n) {
+                  torch::Tensor w = buffer(n, "phi.4.weight");
+                  w.set_(torch::zeros({12, w.size(1)}));
+                }),
+                "phi.4.weight: shape");
+  // One flipped byte inside a stored weight: the zip CRC-32 says so.
+  const std::string good = save_with("good.pt", [](PolicyNet&) {});
+  std::string bytes;
+  {
+    std::ifstream in(good, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  bytes[bytes.size() / 2] ^= 0x01;
+  std::ofstream(Path("crc.pt"), std::ios::binary) << bytes;
+  ExpectRefused(Path("crc.pt"), "CRC-32");
+  std::ofstream(Path("short.pt"), std::ios::binary) << bytes.substr(0, bytes.size() / 3);
+  ExpectRefused(Path("short.pt"), "zip container");
+  EXPECT_NO_THROW(LoadPolicy(good, nullptr));
+  EXPECT_NO_THROW(LoadPolicy("data/policies/dream.pt", nullptr));
+  EXPECT_NO_THROW(LoadPolicy("data/policies/nno.pt", nullptr));
+}
+
 // A trivial scenario: one UAV, no NCEs, 4 s episodes, no collision or boundary penalty, so
 // the reward is the time penalty plus the progress bonus: a policy that learns to head for
 // the destination gains up to 1 per step.
@@ -279,6 +353,60 @@ TEST_F(TrainingTest, ResumeGivesTheSameResultAsAnUninterruptedRun) {
   int lines = 0;
   for (std::string line; std::getline(curve, line);) ++lines;
   EXPECT_EQ(lines, 3);
+}
+
+// Class: checkpointing under a kill at any instruction and corrupt checkpoints. The states a
+// kill can leave (a half-written staging directory, a complete directory the manifest does not
+// name yet) must resume from the manifest's checkpoint; a corrupt one is refused.
+TEST_F(TrainingTest, ResumeUsesTheManifestsCheckpointAndRefusesCorruptOnes) {
+  const std::string scenario = TrivialScenario(dir_);
+  TrainRequest first;
+  first.scenario = scenario;
+  first.env_steps = 1;
+  first.seed = 5;
+  first.out_dir = Path("run");
+  first.progress = false;
+  const TrainOutcome one = Train(SmallConfig(), first);
+  ASSERT_EQ(one.iterations, 1);
+  const fs::path run = Path("run");
+  ASSERT_TRUE(fs::exists(run / "checkpoint.json"));
+  ASSERT_TRUE(fs::exists(run / "checkpoints" / "00000001" / "model.pt"));
+  // Debris of a killed save of iteration 2: a partial staging directory and a complete but
+  // unnamed one (killed before the manifest's rename).
+  fs::create_directories(run / "checkpoints" / "00000002.tmp.999");
+  std::ofstream(run / "checkpoints" / "00000002.tmp.999" / "model.pt") << "half";
+  fs::copy(run / "checkpoints" / "00000001", run / "checkpoints" / "00000002");
+  fs::copy(run, Path("copy"), fs::copy_options::recursive);
+
+  TrainRequest resume = first;
+  resume.env_steps = one.env_steps + 1;  // exactly one more iteration
+  resume.resume = true;
+  EXPECT_EQ(Train(SmallConfig(), resume).iterations, 2);
+  EXPECT_FALSE(fs::exists(run / "checkpoints" / "00000002.tmp.999"));
+  EXPECT_FALSE(fs::exists(run / "checkpoints" / "00000001"));  // superseded, removed after the manifest
+
+  // A fresh run refuses a directory with another run's files unless told to replace them.
+  TrainRequest again = first;
+  again.out_dir = Path("copy");
+  EXPECT_THROW(Train(SmallConfig(), again), io::ConfigError);
+
+  // One flipped byte in the checkpoint the manifest names.
+  const fs::path model = fs::path(Path("copy")) / "checkpoints" / "00000001" / "model.pt";
+  std::string bytes;
+  {
+    std::ifstream in(model, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  bytes[bytes.size() / 2] ^= 0x10;
+  std::ofstream(model, std::ios::binary | std::ios::trunc) << bytes;
+  TrainRequest corrupt = resume;
+  corrupt.out_dir = Path("copy");
+  try {
+    Train(SmallConfig(), corrupt);
+    ADD_FAILURE() << "corrupt checkpoint accepted";
+  } catch (const io::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("CRC-32"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(TrainingTest, ShortTrainingOnATrivialScenarioImprovesReward) {
