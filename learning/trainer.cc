@@ -294,10 +294,16 @@ void SaveCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& 
   manifest["format"] = 1;
   manifest["directory"] = "checkpoints/" + name;
   manifest["iteration"] = st.iteration;
-  for (int k = 0; k < 4; ++k) {
-    WriteDurably(tmp / kCheckpointFiles[k], contents[k]);
-    manifest["files"][kCheckpointFiles[k]] = {{"bytes", contents[k].size()},
-                                              {"crc32", io::Crc32(contents[k])}};
+  try {
+    for (int k = 0; k < 4; ++k) {
+      WriteDurably(tmp / kCheckpointFiles[k], contents[k]);
+      manifest["files"][kCheckpointFiles[k]] = {{"bytes", contents[k].size()},
+                                                {"crc32", io::Crc32(contents[k])}};
+    }
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);  // give the space back; the manifest still names the last good one
+    throw;
   }
   io::SyncPath(tmp.string(), nullptr);
   // Only a directory no manifest names can sit here (left by a kill before the manifest).
