@@ -14,7 +14,16 @@ option(VP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(VP_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
 option(VP_BUILD_LEARNING "Build the LibTorch policies (learning/)" ON)
 
+option(VP_SANITIZE "Build everything with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(VP_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
+
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(VP_SANITIZE OR VP_FUZZ)
+  # Any UB report fails the test that triggered it (no recovery); line tables for the reports.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g1)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Every dependency is a Debian 12 package (scripts/install-deps.sh).
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -53,4 +62,7 @@ if(VP_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+if(VP_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
