@@ -1,0 +1,23 @@
+# Table I training setup: 4 UAVs, 4 NCEs; otherwise as paper.yaml.
+# Units: metres, seconds. Paths are relative to this file.
+name: train
+vertiport: ../vertiport.yaml
+seed: 1                  # default episode seed; `vertiport run --seed` overrides it
+dt: 0.1                  # s, 10 Hz
+horizon_steps: 500       # 50 s
+airspace: {lo: [-5.0, -5.0, 0.0], hi: [5.0, 5.0, 5.0]}
+uav:
+  count: 4
+  radius: 0.1
+  v_max: 1.0             # m/s
+  a_max: 1.0             # m/s^2
+  landing_probability: 0.5
+nce:
+  count: 4
+  radius: 0.25
+  speed: 0.1             # m/s, random waypoint model
+delta: 0.1               # collision margin [choice: the authors' prototype]
+eps_dis: 0.1             # success distance
+eps_spd: 0.2             # success speed [choice: the paper gives no value]
+sensing_range: 3.0       # surface distance of observed entities [choice]
+reward: {success: 100, collision: -100, boundary: -100, limit: -1, step: -2, progress: 1}

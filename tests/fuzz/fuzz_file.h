@@ -1,0 +1,34 @@
+#pragma once
+// Shared by the fuzz targets: the input bytes as a file (the readers take paths), and the
+// one outcome allowed besides success, a ConfigError with a one-line message.
+
+#include "core/io/config_reader.h"
+
+#include <unistd.h>
+
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
+namespace vp::fuzz {
+
+inline std::string WriteInput(const std::uint8_t* data, std::size_t size, const char* suffix) {
+  static const std::string path =
+      "/tmp/vp_fuzz_" + std::to_string(::getpid()) + suffix;
+  std::ofstream(path, std::ios::binary | std::ios::trunc)
+      .write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
+  return path;
+}
+
+/// Bad input must be reported as one line: a newline in the message is a bug, so crash.
+inline void CheckMessage(const io::ConfigError& e) {
+  const std::string what = e.what();
+  if (what.empty() || what.find('\n') != std::string::npos) {
+    std::fprintf(stderr, "multi-line or empty error message: %s\n", what.c_str());
+    std::abort();
+  }
+}
+
+}  // namespace vp::fuzz
