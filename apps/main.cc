@@ -2,6 +2,7 @@
 
 #include "apps/command.h"
 #include "core/io/config_reader.h"
+#include "core/io/format.h"
 
 #include <algorithm>
 #include <cerrno>
@@ -42,6 +43,20 @@ std::string OneLine(const std::string& text) {
 }  // namespace vp::apps
 
 namespace {
+
+// Messages quote user input (a YAML parser's "unknown escape character" quotes a newline): the
+// whole message is kept, on one line, with control characters escaped.
+std::string EscapeControl(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '\n') out += "\\n";
+    else if (c == '\r') out += "\\r";
+    else if (u < 0x20 || u == 0x7f) out += vp::io::Format("\\x%02x", u);
+    else out += c;
+  }
+  return out;
+}
 
 // "vertiport run" for the subcommand the user typed, "vertiport" before one was recognised.
 std::string CommandName(const CLI::App& root) {
@@ -92,7 +107,7 @@ int main(int argc, char** argv) {
     }
   } catch (const vp::io::ConfigError& e) {
     CheckStdout(2);
-    std::cerr << "error: " << vp::apps::OneLine(e.what()) << "\n";
+    std::cerr << "error: " << EscapeControl(e.what()) << "\n";
     return 2;
   } catch (const std::bad_alloc&) {
     std::cerr << "error: " << CommandName(root) << ": out of memory\n";

@@ -115,6 +115,11 @@ bad_yaml seedneg "seed:" "$vp"$'\nseed: -1\n'
 bad_yaml seedbig "seed:" "$vp"$'\nseed: 18446744073709551621\n'
 bad_yaml dtnan "dt:" "$vp"$'\ndt: .nan\n'
 bad_yaml airspace "airspace:" "$vp"$'\nairspace: {lo: [-1e300, -1, 0], hi: [1, 1, 1]}\n'
+# Found by fuzz_scenario_yaml / fuzz_vertiport_yaml: yaml-cpp quotes the escaped character, here
+# a newline, which broke the one-line message.
+for f in tests/fuzz/corpus/fuzz_scenario_yaml/regression-* tests/fuzz/corpus/fuzz_vertiport_yaml/regression-*; do
+  expect_bad "malformed YAML" -- "$bin" run --scenario "$f" --controller straight --episodes 1 --out "$work/o"
+done
 bad_yaml unknown "bogus: unknown field" "$vp"$'\nbogus: 1\n'
 bad_yaml malformed "malformed YAML" "$vp"$'\nuav: {count: [\n'
 mkdir -p "$y/dir.yaml"
