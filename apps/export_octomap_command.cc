@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <string>
 
 namespace vp::apps {
@@ -40,8 +41,9 @@ int RunExportOctomap(const ExportOctomapArgs& args) {
 }  // namespace
 
 void RegisterExportOctomap(CLI::App* root, CommandList* commands) {
-  // Owned for the life of the process, like the CLI11 tree that binds to it.
-  auto* args = new ExportOctomapArgs;
+  // Shared with the command's closure, which lives as long as the CLI11 tree that binds to it
+  // (a plain `new` showed up as a leak under LeakSanitizer and changed the exit code).
+  auto args = std::make_shared<ExportOctomapArgs>();
   CLI::App* app = root->add_subcommand(
       "export-octomap", "Write the structure, inflated, as an OctoMap binary file (.bt)");
   app->add_option("--out", args->out, "OctoMap file to write (.bt)")->required();

@@ -9,13 +9,14 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <sstream>
 #include <string>
 
 namespace vp::apps {
 
 void RegisterGeometryDistances(CLI::App* root, CommandList* commands) {
-  auto* path = new std::string("data/vertiport.yaml");
+  auto path = std::make_shared<std::string>("data/vertiport.yaml");
   CLI::App* app = root->add_subcommand(
       "geometry-distances",
       "Read lines 'x y z' from stdin; print '<signed distance, m> <nearest component>' per line");
