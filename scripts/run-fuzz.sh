@@ -9,7 +9,10 @@ cd "$(dirname "$0")/.."
 build_dir="${VP_FUZZ_BUILD_DIR:-build-fuzz}"
 seconds="${VP_FUZZ_SECONDS:-30}"
 command -v clang++ >/dev/null || { echo "run-fuzz: clang++ not installed (apt-get install clang)"; exit 1; }
-targets=(fuzz_point_line fuzz_vertiport_yaml fuzz_scenario_yaml fuzz_demonstrations fuzz_train_yaml fuzz_policy)
+# The LibTorch targets (train YAML, policy loader) need clang to compile torch sources: opt in
+# with VP_FUZZ_TORCH=1 (not yet run on this machine).
+targets=(fuzz_point_line fuzz_vertiport_yaml fuzz_scenario_yaml fuzz_demonstrations)
+[ "${VP_FUZZ_TORCH:-0}" = 1 ] && targets+=(fuzz_train_yaml fuzz_policy)
 bash scripts/install-deps.sh
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
