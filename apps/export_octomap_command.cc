@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <string>
 
 namespace vp::apps {
@@ -40,15 +41,18 @@ int RunExportOctomap(const ExportOctomapArgs& args) {
 }  // namespace
 
 void RegisterExportOctomap(CLI::App* root, CommandList* commands) {
-  // Owned for the life of the process, like the CLI11 tree that binds to it.
-  auto* args = new ExportOctomapArgs;
+  // Shared with the command's closure, which lives as long as the CLI11 tree that binds to it
+  // (a plain `new` showed up as a leak under LeakSanitizer and changed the exit code).
+  auto args = std::make_shared<ExportOctomapArgs>();
   CLI::App* app = root->add_subcommand(
       "export-octomap", "Write the structure, inflated, as an OctoMap binary file (.bt)");
   app->add_option("--out", args->out, "OctoMap file to write (.bt)")->required();
-  app->add_option("--resolution", args->occupancy.resolution, "voxel edge, m (> 0)")
+  app->add_option("--resolution", args->occupancy.resolution, "voxel edge, m, in [0.001, 10]")
+      ->check(RealRange(1e-3, 10.0))
       ->capture_default_str();
   app->add_option("--inflate", args->occupancy.inflate,
-                  "margin added to every component, m (>= 0)")
+                  "margin added to every component, m, in [0, 10]")
+      ->check(RealRange(0.0, 10.0))
       ->capture_default_str();
   app->add_option("--vertiport", args->vertiport, "vertiport structure file")
       ->capture_default_str();

@@ -4,6 +4,7 @@
 #include "apps/command.h"
 #include "core/base/atomic_file.h"
 #include "core/base/config_reader.h"
+#include "core/base/format.h"
 
 #include <nlohmann/json.hpp>
 
@@ -29,10 +30,8 @@ nlohmann::json ReadSummary(const std::string& dir) {
 }
 
 std::string Pct(const nlohmann::json& rate) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.1f [%.1f, %.1f]", 100.0 * rate["rate"].get<double>(),
-                100.0 * rate["ci95"][0].get<double>(), 100.0 * rate["ci95"][1].get<double>());
-  return buf;
+  return io::Format("%.1f [%.1f, %.1f]", 100.0 * rate.at("rate").get<double>(),
+                100.0 * rate.at("ci95").at(0).get<double>(), 100.0 * rate.at("ci95").at(1).get<double>());
 }
 
 // How the safety layer handled each UAV step of the runs that had one: which solver path, how
@@ -49,19 +48,23 @@ std::string SafetyTable(const std::vector<std::string>& dirs) {
              "|---|---|---|---|---|---|---|---|---|\n";
       any = true;
     }
-    const nlohmann::json& s = j["safety_stats"];
-    const nlohmann::json& p = s["paths"];
-    const double n = std::max<double>(1.0, s["uav_steps"].get<double>());
-    auto pct = [&](const char* path) { return 100.0 * p.value(path, 0.0) / n; };
-    char buf[256];
-    std::snprintf(buf, sizeof(buf), "%lld | %.2f | %.2f | %.3f | %.2f | %lld | %.4f / %.4f / %.2f |\n",
-                  (long long)s["uav_steps"].get<std::int64_t>(), pct("nominal_safe"),
-                  pct("analytic"), pct("ipopt"), pct("certified_infeasible"),
-                  (long long)s["fallbacks"].get<std::int64_t>(),
-                  s["latency_ms"]["p50"].get<double>(), s["latency_ms"]["p99"].get<double>(),
-                  s["latency_ms"]["max"].get<double>());
-    out << "| " << j["controller"].get<std::string>() << " | " << j["safety"].get<std::string>()
-        << " | " << buf;
+    try {
+      const nlohmann::json& s = j.at("safety_stats");
+      const nlohmann::json& p = s.at("paths");
+      const nlohmann::json& latency = s.at("latency_ms");
+      const double n = std::max<double>(1.0, s.at("uav_steps").get<double>());
+      auto pct = [&](const char* path) { return 100.0 * p.value(path, 0.0) / n; };
+      out << "| " << j.at("controller").get<std::string>() << " | "
+          << j.at("safety").get<std::string>() << " | "
+          << io::Format("%lld | %.2f | %.2f | %.3f | %.2f | %lld | %.4f / %.4f / %.2f |\n",
+                        (long long)s.at("uav_steps").get<std::int64_t>(), pct("nominal_safe"),
+                        pct("analytic"), pct("ipopt"), pct("certified_infeasible"),
+                        (long long)s.at("fallbacks").get<std::int64_t>(),
+                        latency.at("p50").get<double>(), latency.at("p99").get<double>(),
+                        latency.at("max").get<double>());
+    } catch (const nlohmann::json::exception& e) {
+      throw io::ConfigError(dir + "/summary.json: safety_stats: " + e.what());
+    }
   }
   return out.str();
 }
@@ -71,23 +74,27 @@ std::string Table(const std::vector<std::string>& dirs) {
   out << "| controller | safety | information | missions | success % [95 % CI] | collision % | uav-uav | "
          "uav-structure | uav-nce | timeout % | arrival s (mean ± std) | median | p5-p95 | "
          "wall s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-  char buf[512];
   for (const std::string& dir : dirs) {
     const nlohmann::json j = ReadSummary(dir);
-    const auto& r = j["rates"];
-    const auto& a = j["arrival_time_s"];
-    std::snprintf(buf, sizeof(buf),
-                  "| %lld | %s | %s | %.1f | %.1f | %.1f | %.1f | %.1f ± %.1f | %.1f | "
-                  "%.1f-%.1f | %.1f |\n",
-                  (long long)j["uav_missions"].get<std::int64_t>(), Pct(r["success"]).c_str(),
-                  Pct(r["collision"]).c_str(), 100.0 * r["uav_uav"]["rate"].get<double>(),
-                  100.0 * r["uav_structure"]["rate"].get<double>(),
-                  100.0 * r["uav_nce"]["rate"].get<double>(), 100.0 * r["timeout"]["rate"].get<double>(),
-                  a["mean"].get<double>(), a["std"].get<double>(), a["median"].get<double>(),
-                  a["p5"].get<double>(), a["p95"].get<double>(), j["wall_time_s"].get<double>());
-    // Names and the information text can be long: outside the fixed-size buffer.
-    out << "| " << j["controller"].get<std::string>() << " | " << j["safety"].get<std::string>()
-        << " | " << j.value("information", std::string()) << " " << buf;
+    // Fields are read with at(): a missing or mistyped field is the file's fault, said as such.
+    try {
+      const auto& r = j.at("rates");
+      const auto& a = j.at("arrival_time_s");
+      out << io::Format(
+                    "| %s | %s | %s | %lld | %s | %s | %.1f | %.1f | %.1f | %.1f | %.1f ± %.1f | %.1f | "
+                    "%.1f-%.1f | %.1f |\n",
+                    j.at("controller").get<std::string>().c_str(), j.at("safety").get<std::string>().c_str(),
+                    j.value("information", std::string()).c_str(),
+                    (long long)j.at("uav_missions").get<std::int64_t>(), Pct(r.at("success")).c_str(),
+                    Pct(r.at("collision")).c_str(), 100.0 * r.at("uav_uav").at("rate").get<double>(),
+                    100.0 * r.at("uav_structure").at("rate").get<double>(),
+                    100.0 * r.at("uav_nce").at("rate").get<double>(), 100.0 * r.at("timeout").at("rate").get<double>(),
+                    a.at("mean").get<double>(), a.at("std").get<double>(), a.at("median").get<double>(),
+                    a.at("p5").get<double>(), a.at("p95").get<double>(), j.at("wall_time_s").get<double>());
+    } catch (const nlohmann::json::exception& e) {
+      throw io::ConfigError(dir + "/summary.json: field: " + e.what() +
+                            " (not a summary.json of `vertiport run`)");
+    }
   }
   out << "| *paper: NNO* | none | local sensing | 600 | 79.5 | 20.5 | | | | | 12.3 ± 1.2 | 12.3 | | |\n"
          "| *paper: DREAM* | none | local sensing | 600 | 91.5 | 8.5 | | | | | 11.8 ± 1.1 | 11.8 | | |\n"

@@ -10,10 +10,11 @@ packages=(
   libboost-program-options-dev
   libfcl-dev libccd-dev liboctomap-dev libeigen3-dev
   coinor-libipopt-dev libcgal-dev libgmp-dev libmpfr-dev
-  libtorch-dev libopenblas0-pthread
+  libtorch-dev libopenblas0-pthread zlib1g-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   pybind11-dev python3-dev python3-numpy python3-pytest python3-torch
+  clang
 )
 # The HTML viewer (apps/web, bundled with npm) and its browser tests: Debian's chromium; Debian's
 # nodejs and npm only when none is on the PATH (a newer Node.js already installed is kept).

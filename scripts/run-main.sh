@@ -28,7 +28,7 @@ fly() {  # fly <name> <controller> [run options...]
   shift 2
   echo "-- $name"
   "$bin" run --scenario data/scenarios/paper.yaml --controller "$controller" \
-    --episodes "$episodes" --seed 1 --out "$out/run_$name" --record "$@"
+    --episodes "$episodes" --seed 1 --out "$out/run_$name" --record --force "$@"
   runs+=("$out/run_$name")
 }
 # Safety modes, each row on the same episodes; the layer senses what the wrapped controller

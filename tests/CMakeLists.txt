@@ -58,3 +58,10 @@ add_test(NAME viewer_browser_test
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/run_viewer_test.sh $<TARGET_FILE:vertiport>
                  ${VP_WEB_NODE_MODULES} ${VP_VIEWER_JS} ${PROJECT_SOURCE_DIR})
 set_tests_properties(viewer_browser_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+
+# The binary against hostile inputs, one group per class of failure (tests/cli/hostile_inputs.sh).
+if(TARGET vertiport)
+  add_test(NAME cli_hostile_inputs
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile_inputs.sh $<TARGET_FILE:vertiport>
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endif()
