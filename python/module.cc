@@ -7,6 +7,7 @@
 #include "core/runner.h"
 #include "core/simulator.h"
 #include "planners/controller_factory.h"
+#include "core/controller_registry.h"
 #include "planners/safety/safety_layer.h"
 #include "planners/safety/safety_spec.h"
 #include "python/env_core.h"
@@ -423,14 +424,16 @@ class VectorEnvBinding {
 };
 
 std::unique_ptr<core::Controller> MakeController(const std::string& name, const core::Model& model) {
-  // The same lookup as apps/controller_factory.cc (which lives in the binary, not a library).
-  if (auto c = planners::MakeClassicalController(name, model)) return c;
+  // The binary's registry (apps/controller_factory.cc) is filled the same way.
+  static const core::ControllerRegistry registry = [] {
+    core::ControllerRegistry r;
+    planners::AddClassicalControllers(&r);
 #ifdef VP_WITH_LEARNING
-  if (auto c = learning::MakeLearnedController(name)) return c;
+    learning::AddLearnedControllers(&r);
 #endif
-  throw io::ConfigError("controller: unknown controller '" + name +
-                        "' (known: straight, potential, ompl:<RRT|SST|KPIECE1|EST|PDST>, "
-                        "dream:<policy file>, nno:<policy file>, replay:<actions file>)");
+    return r;
+  }();
+  return registry.Make(name, model);
 }
 
 /// Tracks which episode of which Env a stateful controller or filter saw last, so that

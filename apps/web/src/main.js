@@ -2,17 +2,9 @@
 // <script type="application/json"> blocks of the same page: #vp-data (runs, summaries, missions)
 // and one .vp-episode block per embedded replay, parsed only when the episode is opened.
 import { CSS } from './style.js';
-import { buildTable, buildFigures, failureList, runLabel } from './report.js';
+import { buildTable, buildFigures, failureList, runLabel, el } from './report.js';
 import { Replay, COLOURS, eventRecord, statusAt, interventionsByStep } from './replay.js';
 
-const el = (tag, attrs = {}, ...children) => {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (k === 'text') e.textContent = v; else e.setAttribute(k, v);
-  }
-  for (const c of children) e.append(c);
-  return e;
-};
 const hex = (c) => `#${c.toString(16).padStart(6, '0')}`;
 
 performance.mark('vp-start');  // the bundle's libraries are evaluated

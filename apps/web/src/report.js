@@ -7,7 +7,8 @@ import {
 Chart.register(BarController, BarElement, CategoryScale, LinearScale, Tooltip, Legend,
   ScatterController, PointElement);
 
-const el = (tag, attrs = {}, ...children) => {
+/// A DOM element with attributes (`text` sets its text) and children.
+export const el = (tag, attrs = {}, ...children) => {
   const e = document.createElement(tag);
   for (const [k, v] of Object.entries(attrs)) {
     if (k === 'text') e.textContent = v; else e.setAttribute(k, v);
