@@ -61,6 +61,16 @@ ScenarioConfig LoadScenarioConfig(const std::string& path) {
     r.Read("progress", &c.reward.progress);
     r.Finish();
   }
+  if (top.Has("link")) {
+    io::MapReader l = top.Child("link");
+    l.Read("latency_ms", &c.link.latency_ms, Bound::kNonNegative);
+    l.Read("jitter_ms", &c.link.jitter_ms, Bound::kNonNegative);
+    l.Read("loss", &c.link.loss, Bound::kNonNegative);
+    if (c.link.latency_ms > 1e6) l.Fail("latency_ms", "must be at most 1e6 ms");
+    if (c.link.jitter_ms > 1e6) l.Fail("jitter_ms", "must be at most 1e6 ms");
+    if (c.link.loss >= 1.0) l.Fail("loss", "must be in [0, 1)");
+    l.Finish();
+  }
   top.Finish();
 
   // The vertiport path is relative to the scenario file, so scenarios work from any directory.

@@ -22,6 +22,15 @@ struct RewardConfig {
   double progress = 1.0;      ///< the distance to the destination decreased this step
 };
 
+/// The vertiport edge link (issue 13): what a decentralised controller hears of the other
+/// entities, and what an edge controller's commands go through. All zero: an ideal link,
+/// bit-identical to flying without one.
+struct LinkConfig {
+  double latency_ms = 0.0;  ///< ms, mean one-way delay of an update or a command
+  double jitter_ms = 0.0;   ///< ms, spread of the delay around latency_ms
+  double loss = 0.0;        ///< probability in [0, 1) that an update or a command is lost
+};
+
 /// Plain config struct with the paper's defaults; Load() validates every field.
 struct ScenarioConfig {
   std::string name = "paper";
@@ -49,6 +58,7 @@ struct ScenarioConfig {
   double sensing_range = 3.0;   ///< m, surface distance within which entities are observed
 
   RewardConfig reward;
+  LinkConfig link;
 };
 
 /// Reads a scenario file; throws io::ConfigError naming file, field and value.
