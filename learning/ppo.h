@@ -1,6 +1,10 @@
 #pragma once
 /// The pieces of PPO-GAE that tests check by hand (internal to learning/; includes torch).
 
+#include "core/base/rng.h"
+#include "core/observation.h"
+#include "learning/policy_net.h"
+
 #include <torch/torch.h>
 
 #include <cstdint>
@@ -10,20 +14,88 @@ namespace vp::learning {
 
 /// GAE (paper eq. 6) over every agent's sample chain: `next[j]` is the agent's following
 /// sample (-1 at the end of the chain), `done[j]` marks the sample whose step ended the
-/// agent's mission. Training plays episodes to completion, so chains end terminal and no
-/// bootstrap value is needed. Samples must be in time order (next[j] > j).
+/// agent's mission. A chain that ends without `done` was cut by the episode's horizon: its
+/// last step is bootstrapped with `bootstrap[j]`, the value of the state after it (the
+/// observation carries no clock, so the horizon is not part of the state the value sees;
+/// null `bootstrap`: 0). Samples must be in time order (next[j] > j).
 void ComputeGae(const std::vector<float>& reward, const std::vector<float>& value,
                 const std::vector<std::uint8_t>& done, const std::vector<int>& next, double gamma,
-                double lambda, std::vector<float>* advantage, std::vector<float>* returns);
+                double lambda, std::vector<float>* advantage, std::vector<float>* returns,
+                const std::vector<float>* bootstrap = nullptr);
 
 /// PPO clipped surrogate (paper eq. 7), value loss (eq. 8) and entropy bonus (eq. 9) combined
 /// into the loss to minimise: policy + value_coef * value - entropy_coef * entropy.
+/// With value_clip > 0 the value loss is the larger of the plain and the clipped squared
+/// error, the new value kept within value_clip of `value_old` (CleanRL, SB3's clip_range_vf).
+/// approx_kl is the unbiased, non-negative estimator mean((r - 1) - log r) of KL(old || new).
 struct PpoLoss {
   torch::Tensor total, policy, value, entropy, approx_kl, clip_fraction;
 };
 PpoLoss ComputePpoLoss(const torch::Tensor& logp, const torch::Tensor& logp_old,
                        const torch::Tensor& advantage, const torch::Tensor& value,
                        const torch::Tensor& returns, const torch::Tensor& log_std, double clip,
-                       double value_coef, double entropy_coef);
+                       double value_coef, double entropy_coef,
+                       const torch::Tensor& value_old = {}, double value_clip = 0.0);
+
+/// Agent samples of one rollout, in time order.
+struct Rollout {
+  core::Observation obs;           ///< one agent row per sample
+  std::vector<float> actions;      ///< 3 per sample: the Gaussian sample u (before projection)
+  std::vector<float> logp, value, reward;
+  std::vector<std::uint8_t> done;  ///< the agent's mission ended with this step
+  std::vector<int> next;           ///< next sample of the same agent, -1 if none
+  std::vector<float> bootstrap;    ///< value after a chain cut by the horizon, else 0
+  std::vector<float> advantage, returns;
+  std::vector<double> episode_reward;
+  std::int64_t missions = 0, successes = 0, collisions = 0, timeouts = 0;
+  std::int64_t env_steps = 0;
+  std::size_t size() const { return logp.size(); }
+};
+
+/// Running mean and variance of a scalar stream (Chan et al.'s parallel merge), for scaling
+/// rewards by the spread of the discounted return (SB3's VecNormalize, CleanRL's
+/// NormalizeReward).
+struct RunningMoments {
+  double mean = 0.0, var = 1.0, count = 1e-4;
+  void Add(const std::vector<double>& x);
+};
+
+/// Divides every reward by the running standard deviation of the discounted return each agent
+/// has collected so far in its episode (updated with this rollout first), then clips to
+/// +-clip. The rollout must hold whole episodes (chains start at an episode's first step).
+void ScaleRewardsByReturnSpread(double gamma, double clip, RunningMoments* moments, Rollout* r);
+
+/// The knobs of one PPO update.
+struct PpoSettings {
+  int epochs = 4;
+  int minibatch = 64;
+  double clip = 0.2, value_coef = 0.5, entropy_coef = 0.01;
+  double value_clip = 0.0;     ///< 0: plain value loss
+  double max_grad_norm = 0.5;  ///< global norm over the parameters being stepped
+  /// Stop the update after an epoch whose mean approx KL exceeds this, and within an epoch as
+  /// soon as one minibatch's exceeds 1.5x it (SB3's rule); 0: never stop early.
+  double target_kl = 0.0;
+  double log_std_min = -20.0, log_std_max = 2.0;  ///< bounds kept after every step
+  bool critic_only = false;    ///< move only the value head (critic warm-up)
+};
+
+struct PpoStats {
+  int epochs_run = 0;          ///< epochs begun (the last may have stopped early)
+  int minibatches = 0;         ///< gradient steps taken
+  bool stopped_early = false;  ///< the KL rule ended the update
+  bool diverged = false;       ///< a non-finite loss: no step was taken with it
+  double approx_kl = 0.0;      ///< mean over the update's minibatches
+  double clip_fraction = 0.0;  ///< mean over the update's minibatches
+  double value_loss = 0.0;     ///< of the last minibatch
+};
+
+/// PPO epochs over shuffled minibatches of `r` (advantage and returns filled in), advantages
+/// normalised per minibatch. `opt` steps every parameter, `critic_opt` the value head alone.
+PpoStats PpoUpdate(PolicyNet& net, torch::optim::Optimizer& opt, torch::optim::Optimizer& critic_opt,
+                   const Rollout& r, const PpoSettings& s, core::Rng* rng);
+
+/// 1 - Var(returns - values) / Var(returns): how much of the returns the critic explains
+/// (1 perfect, 0 no better than a constant, negative worse).
+double ExplainedVariance(const std::vector<float>& value, const std::vector<float>& returns);
 
 }  // namespace vp::learning

@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -29,24 +30,19 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-/// Agent samples of one rollout, in time order.
-struct Rollout {
-  core::Observation obs;           // one agent row per sample
-  std::vector<float> actions;      // 3 per sample: the Gaussian sample u (before projection)
-  std::vector<float> logp, value, reward;
-  std::vector<std::uint8_t> done;  // the agent's mission ended with this step
-  std::vector<int> next;           // next sample of the same agent, -1 if none
-  std::vector<float> advantage, returns;
-  std::vector<double> episode_reward;
-  std::int64_t missions = 0, successes = 0, collisions = 0;
-  std::int64_t env_steps = 0;
-  std::size_t size() const { return logp.size(); }
-};
-
+/// One row of learning_curve.csv: one PPO iteration.
 struct CurveRow {
-  std::int64_t env_steps, agent_steps;
-  double mean_episode_reward, success_rate, collision_rate, wall_time_s;
+  std::int64_t env_steps = 0, agent_steps = 0;
+  double mean_episode_reward = 0.0;  ///< summed over the episode's UAVs, the scenario's reward
+  double success_rate = 0.0, collision_rate = 0.0, timeout_rate = 0.0;  ///< of the rollout's missions
+  double approx_kl = 0.0, clip_fraction = 0.0;  ///< means over the update's minibatches
+  double explained_variance = 0.0;   ///< of the critic on the rollout, before the update
+  double entropy = 0.0;              ///< of the Gaussian policy, nats
+  double learning_rate = 0.0;
+  int epochs = 0;                    ///< PPO epochs run (fewer than configured: KL stop)
+  double wall_time_s = 0.0;          ///< since the start of training, warm start included
 };
+constexpr int kCurveFields = 13;
 
 NetConfig MakeNetConfig(const TrainConfig& c) {
   NetConfig n;
@@ -123,6 +119,7 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
       out->reward.push_back(0.0f);
       out->done.push_back(0);
       out->next.push_back(-1);
+      out->bootstrap.push_back(0.0f);
       if (last[key] >= 0) out->next[last[key]] = static_cast<int>(base + r);
       last[key] = static_cast<int>(base + r);
       float a[3] = {u[3 * r], u[3 * r + 1], u[3 * r + 2]};
@@ -140,8 +137,24 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
       const int key = step_agent[r];
       const int e = key / num_uavs, i = key % num_uavs;
       out->reward[base + r] = static_cast<float>(results[e].rewards[i]);
-      out->done[base + r] = !envs[e].uavs[i].active();
+      const core::UavStatus status = envs[e].uavs[i].status;
+      out->done[base + r] = status == core::UavStatus::kSuccess || status == core::UavStatus::kCollided;
     }
+  }
+  // Missions cut by the horizon are bootstrapped with the value of the state they reached.
+  core::Observation final_obs;
+  final_obs.Clear();
+  std::vector<int> cut;  // sample whose chain the horizon cut
+  for (int e = 0; e < count; ++e) {
+    for (int i = 0; i < num_uavs; ++i) {
+      if (envs[e].uavs[i].status != core::UavStatus::kTimeout || last[e * num_uavs + i] < 0) continue;
+      core::AppendAgentObservation(model, envs[e], i, &final_obs, obs_options);
+      cut.push_back(last[e * num_uavs + i]);
+    }
+  }
+  if (!cut.empty()) {
+    const torch::Tensor v = net->Forward(MakeBatch(final_obs)).second.contiguous();
+    for (std::size_t k = 0; k < cut.size(); ++k) out->bootstrap[cut[k]] = v.data_ptr<float>()[k];
   }
   for (const core::EpisodeState& s : envs) {
     double total = 0.0;
@@ -150,6 +163,7 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
       ++out->missions;
       out->successes += u.status == core::UavStatus::kSuccess;
       out->collisions += u.status == core::UavStatus::kCollided;
+      out->timeouts += u.status == core::UavStatus::kTimeout;
     }
     out->episode_reward.push_back(total);
   }
@@ -177,15 +191,17 @@ void Reevaluate(PolicyNet& net, Rollout* r) {
 
 void ComputeGae(const std::vector<float>& reward, const std::vector<float>& value,
                 const std::vector<std::uint8_t>& done, const std::vector<int>& next, double gamma,
-                double lambda, std::vector<float>* advantage, std::vector<float>* returns) {
+                double lambda, std::vector<float>* advantage, std::vector<float>* returns,
+                const std::vector<float>* bootstrap) {
   const std::size_t n = reward.size();
   advantage->assign(n, 0.0f);
   returns->assign(n, 0.0f);
   // Samples are in time order, so a sample's successor always has a larger index.
   for (std::size_t j = n; j-- > 0;) {
-    const bool terminal = done[j] || next[j] < 0;
-    const double next_value = terminal ? 0.0 : value[next[j]];
-    const double next_adv = terminal ? 0.0 : (*advantage)[next[j]];
+    const bool chain_end = done[j] || next[j] < 0;
+    const double cut_value = !done[j] && bootstrap ? (*bootstrap)[j] : 0.0;
+    const double next_value = chain_end ? cut_value : value[next[j]];
+    const double next_adv = chain_end ? 0.0 : (*advantage)[next[j]];
     const double delta = reward[j] + gamma * next_value - value[j];
     (*advantage)[j] = static_cast<float>(delta + gamma * lambda * next_adv);
     (*returns)[j] = (*advantage)[j] + value[j];
@@ -195,18 +211,146 @@ void ComputeGae(const std::vector<float>& reward, const std::vector<float>& valu
 PpoLoss ComputePpoLoss(const torch::Tensor& logp, const torch::Tensor& logp_old,
                        const torch::Tensor& advantage, const torch::Tensor& value,
                        const torch::Tensor& returns, const torch::Tensor& log_std, double clip,
-                       double value_coef, double entropy_coef) {
+                       double value_coef, double entropy_coef, const torch::Tensor& value_old,
+                       double value_clip) {
   PpoLoss out;
-  const torch::Tensor ratio = torch::exp(logp - logp_old);
+  const torch::Tensor log_ratio = logp - logp_old;
+  const torch::Tensor ratio = torch::exp(log_ratio);
   const torch::Tensor surr1 = ratio * advantage;
   const torch::Tensor surr2 = torch::clamp(ratio, 1.0 - clip, 1.0 + clip) * advantage;
   out.policy = -torch::min(surr1, surr2).mean();
-  out.value = (value - returns).pow(2).mean();
+  const torch::Tensor plain = (value - returns).pow(2);
+  if (value_clip > 0.0 && value_old.defined()) {
+    const torch::Tensor clipped = value_old + torch::clamp(value - value_old, -value_clip, value_clip);
+    out.value = torch::max(plain, (clipped - returns).pow(2)).mean();
+  } else {
+    out.value = plain.mean();
+  }
   out.entropy = (log_std + 0.5 * std::log(2.0 * M_PI * M_E)).sum();
   out.total = out.policy + value_coef * out.value - entropy_coef * out.entropy;
-  out.approx_kl = (logp_old - logp).mean();
-  out.clip_fraction = ((ratio - 1.0).abs() > clip).to(torch::kFloat32).mean();
+  {
+    torch::NoGradGuard no_grad;
+    out.approx_kl = ((ratio - 1.0) - log_ratio).mean();
+    out.clip_fraction = ((ratio - 1.0).abs() > clip).to(torch::kFloat32).mean();
+  }
   return out;
+}
+
+void RunningMoments::Add(const std::vector<double>& x) {
+  if (x.empty()) return;
+  double m = 0.0, v = 0.0;
+  for (double a : x) m += a;
+  m /= x.size();
+  for (double a : x) v += (a - m) * (a - m);
+  v /= x.size();
+  const double n = static_cast<double>(x.size());
+  const double total = count + n, delta = m - mean;
+  mean += delta * n / total;
+  var = (var * count + v * n + delta * delta * count * n / total) / total;
+  count = total;
+}
+
+void ScaleRewardsByReturnSpread(double gamma, double clip, RunningMoments* moments, Rollout* r) {
+  const std::size_t n = r->reward.size();
+  std::vector<double> ret(n, 0.0);
+  for (std::size_t j = 0; j < n; ++j) {  // time order: a sample's successor comes later
+    ret[j] += r->reward[j];
+    if (r->next[j] >= 0) ret[r->next[j]] = gamma * ret[j];
+  }
+  moments->Add(ret);
+  const double scale = 1.0 / std::sqrt(moments->var + 1e-8);
+  for (float& x : r->reward) {
+    x = static_cast<float>(std::clamp(x * scale, -clip, clip));
+  }
+}
+
+double ExplainedVariance(const std::vector<float>& value, const std::vector<float>& returns) {
+  const std::size_t n = returns.size();
+  if (n < 2) return 0.0;
+  double mr = 0.0, md = 0.0;
+  for (std::size_t j = 0; j < n; ++j) mr += returns[j], md += returns[j] - value[j];
+  mr /= n, md /= n;
+  double vr = 0.0, vd = 0.0;
+  for (std::size_t j = 0; j < n; ++j) {
+    vr += (returns[j] - mr) * (returns[j] - mr);
+    const double d = returns[j] - value[j] - md;
+    vd += d * d;
+  }
+  return vr > 0.0 ? 1.0 - vd / vr : 0.0;
+}
+
+PpoStats PpoUpdate(PolicyNet& net, torch::optim::Optimizer& opt, torch::optim::Optimizer& critic_opt,
+                   const Rollout& r, const PpoSettings& s, core::Rng* rng) {
+  PpoStats stats;
+  const int n = static_cast<int>(r.size());
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  double kl_sum = 0.0, clip_sum = 0.0;
+  for (int epoch = 0; epoch < s.epochs && !stats.diverged && !stats.stopped_early; ++epoch) {
+    ++stats.epochs_run;
+    rng->Shuffle(order.begin(), order.end());
+    double epoch_kl = 0.0;
+    int epoch_steps = 0;
+    for (int lo = 0; lo < n; lo += s.minibatch) {
+      const int hi = std::min(n, lo + s.minibatch);
+      std::vector<int> rows(order.begin() + lo, order.begin() + hi);
+      const ObsBatch batch = MakeBatch(r.obs, rows);
+      const auto m = static_cast<std::int64_t>(rows.size());
+      std::vector<float> u(3 * m), lp(m), adv(m), ret(m), v_old(m);
+      for (std::int64_t k = 0; k < m; ++k) {
+        std::copy(&r.actions[3 * rows[k]], &r.actions[3 * rows[k]] + 3, &u[3 * k]);
+        lp[k] = r.logp[rows[k]];
+        adv[k] = r.advantage[rows[k]];
+        ret[k] = r.returns[rows[k]];
+        v_old[k] = r.value[rows[k]];
+      }
+      torch::Tensor adv_t = torch::from_blob(adv.data(), {m});
+      if (m > 1) adv_t = (adv_t - adv_t.mean()) / (adv_t.std() + 1e-8);
+      auto [mean, value] = net->Forward(batch);
+      const torch::Tensor logp = GaussianLogProb(torch::from_blob(u.data(), {m, 3}), mean, net->log_std);
+      const PpoLoss loss = ComputePpoLoss(logp, torch::from_blob(lp.data(), {m}), adv_t, value,
+                                          torch::from_blob(ret.data(), {m}), net->log_std, s.clip,
+                                          s.value_coef, s.entropy_coef,
+                                          torch::from_blob(v_old.data(), {m}), s.value_clip);
+      if (!torch::isfinite(loss.total).item<bool>()) {
+        stats.diverged = true;
+        break;
+      }
+      opt.zero_grad();
+      critic_opt.zero_grad();
+      if (s.critic_only) {
+        // Only the value head moves: the shared encoder and the actor stay as they are.
+        loss.value.backward();
+        torch::nn::utils::clip_grad_norm_(net->critic_parameters(), s.max_grad_norm);
+        critic_opt.step();
+      } else {
+        loss.total.backward();
+        torch::nn::utils::clip_grad_norm_(net->parameters(), s.max_grad_norm);
+        opt.step();
+        torch::NoGradGuard no_grad;
+        net->log_std.clamp_(s.log_std_min, s.log_std_max);
+      }
+      ++stats.minibatches;
+      const double kl = loss.approx_kl.item<double>();
+      kl_sum += kl;
+      clip_sum += loss.clip_fraction.item<double>();
+      epoch_kl += kl;
+      ++epoch_steps;
+      stats.value_loss = loss.value.item<double>();
+      if (s.target_kl > 0.0 && !s.critic_only && kl > 1.5 * s.target_kl) {
+        stats.stopped_early = true;
+        break;
+      }
+    }
+    if (s.target_kl > 0.0 && !s.critic_only && epoch_steps > 0 && epoch_kl / epoch_steps > s.target_kl) {
+      stats.stopped_early = true;
+    }
+  }
+  if (stats.minibatches > 0) {
+    stats.approx_kl = kl_sum / stats.minibatches;
+    stats.clip_fraction = clip_sum / stats.minibatches;
+  }
+  return stats;
 }
 
 namespace {
@@ -222,16 +366,20 @@ struct TrainerState {
   int iteration = 0;
   std::int64_t env_steps = 0, agent_steps = 0;
   double wall_time_s = 0.0;
+  RunningMoments return_moments;  // for ScaleRewardsByReturnSpread
   std::vector<CurveRow> curve;
 };
 
 void WriteCurve(const std::string& path, const std::vector<CurveRow>& curve) {
   std::ostringstream out;
-  out << "env_steps,agent_steps,mean_episode_reward,success_rate,collision_rate,wall_time_s\n";
+  out << "env_steps,agent_steps,mean_episode_reward,success_rate,collision_rate,timeout_rate,"
+         "approx_kl,clip_fraction,explained_variance,entropy,learning_rate,epochs,wall_time_s\n";
   for (const CurveRow& r : curve) {
-    out << io::Format("%lld,%lld,%.3f,%.5f,%.5f,%.2f\n", (long long)r.env_steps,
-                      (long long)r.agent_steps, r.mean_episode_reward, r.success_rate,
-                      r.collision_rate, r.wall_time_s);
+    out << io::Format("%lld,%lld,%.3f,%.5f,%.5f,%.5f,%.6f,%.4f,%.4f,%.4f,%.3g,%d,%.2f\n",
+                      (long long)r.env_steps, (long long)r.agent_steps, r.mean_episode_reward,
+                      r.success_rate, r.collision_rate, r.timeout_rate, r.approx_kl,
+                      r.clip_fraction, r.explained_variance, r.entropy, r.learning_rate, r.epochs,
+                      r.wall_time_s);
   }
   io::WriteFileAtomically(path, out.str());
 }
@@ -273,9 +421,13 @@ std::string StateJson(const core::Rng& rng, const TrainerState& st) {
   nlohmann::json curve = nlohmann::json::array();
   for (const CurveRow& r : st.curve) {
     curve.push_back({r.env_steps, r.agent_steps, r.mean_episode_reward, r.success_rate,
-                     r.collision_rate, r.wall_time_s});
+                     r.collision_rate, r.timeout_rate, r.approx_kl, r.clip_fraction,
+                     r.explained_variance, r.entropy, r.learning_rate, r.epochs, r.wall_time_s});
   }
   j["curve"] = curve;
+  // Exact doubles: a resumed run scales rewards exactly as the uninterrupted one.
+  j["return_moments"] = {io::Format("%a", st.return_moments.mean), io::Format("%a", st.return_moments.var),
+                         io::Format("%a", st.return_moments.count)};
   return j.dump() + "\n";
 }
 
@@ -378,10 +530,22 @@ bool LoadCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& 
     rng->set_state(s);
     st->curve.clear();
     for (const auto& r : j.at("curve")) {
-      st->curve.push_back({r.at(0).get<std::int64_t>(), r.at(1).get<std::int64_t>(),
-                           r.at(2).get<double>(), r.at(3).get<double>(), r.at(4).get<double>(),
-                           r.at(5).get<double>()});
+      if (r.size() != kCurveFields) throw std::runtime_error("curve row of " + std::to_string(r.size()) + " fields");
+      CurveRow c;
+      c.env_steps = r.at(0).get<std::int64_t>();
+      c.agent_steps = r.at(1).get<std::int64_t>();
+      double* d[] = {&c.mean_episode_reward, &c.success_rate, &c.collision_rate, &c.timeout_rate,
+                     &c.approx_kl, &c.clip_fraction, &c.explained_variance, &c.entropy,
+                     &c.learning_rate};
+      for (int k = 0; k < 9; ++k) *d[k] = r.at(2 + k).get<double>();
+      c.epochs = r.at(11).get<int>();
+      c.wall_time_s = r.at(12).get<double>();
+      st->curve.push_back(c);
     }
+    const auto& m = j.at("return_moments");
+    st->return_moments.mean = std::strtod(m.at(0).get<std::string>().c_str(), nullptr);
+    st->return_moments.var = std::strtod(m.at(1).get<std::string>().c_str(), nullptr);
+    st->return_moments.count = std::strtod(m.at(2).get<std::string>().c_str(), nullptr);
   } catch (const std::exception& e) {
     fail(state_path, std::string("state: malformed (") + e.what() + ")");
   }
@@ -419,6 +583,18 @@ TrainConfig LoadTrainConfig(const std::string& path) {
   r.Read("value_coef", &c.value_coef, Bound::kNonNegative);
   r.Read("max_grad_norm", &c.max_grad_norm, Bound::kPositive);
   r.Read("reward_scale", &c.reward_scale, Bound::kPositive);
+  r.Read("normalize_returns", &c.normalize_returns);
+  r.Read("reward_clip", &c.reward_clip, Bound::kPositive);
+  r.Read("bootstrap_timeouts", &c.bootstrap_timeouts);
+  r.Read("value_clip", &c.value_clip, Bound::kNonNegative);
+  r.Read("target_kl", &c.target_kl, Bound::kNonNegative);
+  r.Read("lr_schedule", &c.lr_schedule);
+  if (c.lr_schedule != "constant" && c.lr_schedule != "linear") {
+    r.Fail("lr_schedule", "value '" + c.lr_schedule + "' must be constant or linear");
+  }
+  r.Read("lr_final_fraction", &c.lr_final_fraction, Bound::kNonNegative);
+  r.Read("log_std_min", &c.log_std_min);
+  r.Read("log_std_max", &c.log_std_max);
   r.Read("threads", &c.threads, 1, 256);
   r.Read("checkpoint_every", &c.checkpoint_every, 1, 1000000);
   r.Read("snapshot_every", &c.snapshot_every, 0, 1000000);
@@ -444,6 +620,14 @@ TrainConfig LoadTrainConfig(const std::string& path) {
   in_unit("adam_beta2", c.adam_beta2, true);
   // The expert's action is taken with probability beta / 2^round.
   in_unit("dagger_beta", c.dagger_beta, false);
+  in_unit("lr_final_fraction", c.lr_final_fraction, false);
+  if (!(c.log_std_min < c.log_std_max) || c.log_std_min < -20.0 || c.log_std_max > 5.0) {
+    r.Fail("log_std_min", "bounds [" + std::to_string(c.log_std_min) + ", " +
+                              std::to_string(c.log_std_max) + "] must satisfy -20 <= min < max <= 5");
+  }
+  if (c.init_log_std < c.log_std_min || c.init_log_std > c.log_std_max) {
+    r.Fail("init_log_std", "value " + std::to_string(c.init_log_std) + " must lie within [log_std_min, log_std_max]");
+  }
   return c;
 }
 
@@ -529,58 +713,38 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
       Reevaluate(net, &r);  // old log-probabilities and values under the new statistics
     }
     for (float& x : r.reward) x *= static_cast<float>(config.reward_scale);
-    ComputeGae(r.reward, r.value, r.done, r.next, config.gamma, config.gae_lambda, &r.advantage,
-               &r.returns);
-
-    // PPO epochs over shuffled minibatches.
-    const int n = static_cast<int>(r.size());
-    std::vector<int> order(n);
-    std::iota(order.begin(), order.end(), 0);
-    bool diverged = false;
-    double last_kl = 0.0, last_clip = 0.0, last_vloss = 0.0;
-    for (int epoch = 0; epoch < config.epochs && !diverged; ++epoch) {
-      rng.Shuffle(order.begin(), order.end());
-      for (int lo = 0; lo < n && !diverged; lo += config.minibatch) {
-        const int hi = std::min(n, lo + config.minibatch);
-        std::vector<int> rows(order.begin() + lo, order.begin() + hi);
-        const ObsBatch batch = MakeBatch(r.obs, rows);
-        std::vector<float> u(3 * rows.size()), lp(rows.size()), adv(rows.size()), ret(rows.size());
-        for (std::size_t k = 0; k < rows.size(); ++k) {
-          std::copy(&r.actions[3 * rows[k]], &r.actions[3 * rows[k]] + 3, &u[3 * k]);
-          lp[k] = r.logp[rows[k]];
-          adv[k] = r.advantage[rows[k]];
-          ret[k] = r.returns[rows[k]];
-        }
-        const auto m = static_cast<std::int64_t>(rows.size());
-        torch::Tensor adv_t = torch::from_blob(adv.data(), {m});
-        if (m > 1) adv_t = (adv_t - adv_t.mean()) / (adv_t.std() + 1e-8);
-        auto [mean, value] = net->Forward(batch);
-        const torch::Tensor logp = GaussianLogProb(torch::from_blob(u.data(), {m, 3}), mean, net->log_std);
-        const PpoLoss loss = ComputePpoLoss(logp, torch::from_blob(lp.data(), {m}), adv_t, value,
-                                            torch::from_blob(ret.data(), {m}), net->log_std,
-                                            config.clip, config.value_coef, config.entropy_coef);
-        if (!torch::isfinite(loss.total).item<bool>()) {
-          diverged = true;
-          break;
-        }
-        opt.zero_grad();
-        critic_opt.zero_grad();
-        if (st.iteration < config.critic_warmup_iterations) {
-          // Only the value head moves: the shared encoder and the actor stay as cloned.
-          loss.value.backward();
-          torch::nn::utils::clip_grad_norm_(net->critic_parameters(), config.max_grad_norm);
-          critic_opt.step();
-        } else {
-          loss.total.backward();
-          torch::nn::utils::clip_grad_norm_(net->parameters(), config.max_grad_norm);
-          opt.step();
-        }
-        last_kl = loss.approx_kl.item<double>();
-        last_clip = loss.clip_fraction.item<double>();
-        last_vloss = loss.value.item<double>();
-      }
+    if (config.normalize_returns) {
+      ScaleRewardsByReturnSpread(config.gamma, config.reward_clip, &st.return_moments, &r);
     }
-    if (diverged || !AllFinite(net)) {
+    const std::vector<float> no_bootstrap(r.size(), 0.0f);
+    ComputeGae(r.reward, r.value, r.done, r.next, config.gamma, config.gae_lambda, &r.advantage,
+               &r.returns, config.bootstrap_timeouts ? &r.bootstrap : &no_bootstrap);
+    const double explained_variance = ExplainedVariance(r.value, r.returns);
+
+    // Learning rate: constant, or linear from learning_rate down to lr_final_fraction of it
+    // over the --steps budget (CleanRL's anneal_lr, SB3's linear schedule).
+    double lr = config.learning_rate;
+    if (config.lr_schedule == "linear") {
+      const double done = std::min(1.0, double(st.env_steps) / double(request.env_steps));
+      lr *= 1.0 - done * (1.0 - config.lr_final_fraction);
+    }
+    for (auto* o : {&opt, &critic_opt}) {
+      for (auto& group : o->param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+    }
+    PpoSettings ppo;
+    ppo.epochs = config.epochs;
+    ppo.minibatch = config.minibatch;
+    ppo.clip = config.clip;
+    ppo.value_coef = config.value_coef;
+    ppo.entropy_coef = config.entropy_coef;
+    ppo.value_clip = config.value_clip;
+    ppo.max_grad_norm = config.max_grad_norm;
+    ppo.target_kl = config.target_kl;
+    ppo.log_std_min = config.log_std_min;
+    ppo.log_std_max = config.log_std_max;
+    ppo.critic_only = st.iteration < config.critic_warmup_iterations;
+    const PpoStats update = PpoUpdate(net, opt, critic_opt, r, ppo, &rng);
+    if (update.diverged || !AllFinite(net)) {
       // Name a checkpoint only if one exists (from this run or the one it resumed).
       const fs::path manifest = fs::path(request.out_dir) / "checkpoint.json";
       std::cerr << "error: " << request.out_dir << ": training: diverged at iteration "
@@ -596,19 +760,31 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
     st.env_steps += r.env_steps;
     st.agent_steps += static_cast<std::int64_t>(r.size());
     st.wall_time_s = wall_before + std::chrono::duration<double>(Clock::now() - t0).count();
-    const double mean_reward =
+    CurveRow row;
+    row.env_steps = st.env_steps;
+    row.agent_steps = st.agent_steps;
+    row.mean_episode_reward =
         std::accumulate(r.episode_reward.begin(), r.episode_reward.end(), 0.0) / r.episode_reward.size();
-    const CurveRow row{st.env_steps, st.agent_steps, mean_reward,
-                       double(r.successes) / r.missions, double(r.collisions) / r.missions,
-                       st.wall_time_s};
+    row.success_rate = double(r.successes) / r.missions;
+    row.collision_rate = double(r.collisions) / r.missions;
+    row.timeout_rate = double(r.timeouts) / r.missions;
+    row.approx_kl = update.approx_kl;
+    row.clip_fraction = update.clip_fraction;
+    row.explained_variance = explained_variance;
+    row.entropy = (net->log_std + 0.5 * std::log(2.0 * M_PI * M_E)).sum().item<double>();
+    row.learning_rate = lr;
+    row.epochs = update.epochs_run;
+    row.wall_time_s = st.wall_time_s;
     st.curve.push_back(row);
     if (request.progress) {
       std::fprintf(stderr,
-                   "iter %4d  env steps %9lld  agent steps/s %6.0f  episode reward %8.1f  "
-                   "success %5.1f %%  collision %5.1f %%  kl %.4f clip %.2f vloss %.3f std %.3f\n",
+                   "iter %4d  env steps %9lld  agent steps/s %6.0f  episode reward %9.1f  "
+                   "success %5.1f %%  collision %5.1f %%  kl %.4f clip %.2f ev %.2f epochs %d "
+                   "std %.3f\n",
                    st.iteration, (long long)st.env_steps, st.agent_steps / std::max(1e-9, st.wall_time_s),
-                   mean_reward, 100.0 * row.success_rate, 100.0 * row.collision_rate, last_kl,
-                   last_clip, last_vloss, torch::exp(net->log_std).mean().item<double>());
+                   row.mean_episode_reward, 100.0 * row.success_rate, 100.0 * row.collision_rate,
+                   update.approx_kl, update.clip_fraction, explained_variance, update.epochs_run,
+                   torch::exp(net->log_std).mean().item<double>());
     }
     const bool last = st.env_steps >= request.env_steps;
     if (last || st.iteration % config.checkpoint_every == 0) {

@@ -32,6 +32,20 @@ struct TrainConfig {
   double value_coef = 0.5;
   double max_grad_norm = 0.5;
   double reward_scale = 0.01;        ///< rewards are multiplied by this for learning only
+  /// Then divided by the running std of the discounted return and clipped to +-reward_clip
+  /// (SB3 VecNormalize, CleanRL NormalizeReward): one scale whatever the reward's units.
+  bool normalize_returns = false;
+  double reward_clip = 10.0;
+  /// Missions cut by the 500-step horizon are bootstrapped with the critic's value of the
+  /// state reached (the observation has no clock); false: treated as terminal (value 0).
+  bool bootstrap_timeouts = false;
+  double value_clip = 0.0;           ///< clip the value change to +-this per update (0: off)
+  /// Stop an update after an epoch whose mean approx KL exceeds this, or at a minibatch whose
+  /// KL exceeds 1.5x it (0: never stop early).
+  double target_kl = 0.0;
+  std::string lr_schedule = "constant";  ///< constant | linear (to lr_final_fraction at --steps)
+  double lr_final_fraction = 0.0;
+  double log_std_min = -5.0, log_std_max = 1.0;  ///< bounds of the state-independent log std
   int threads = 2;                   ///< LibTorch intra-op threads (set explicitly)
 
   int checkpoint_every = 1;          ///< iterations between checkpoints

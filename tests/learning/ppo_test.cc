@@ -1,0 +1,153 @@
+// The PPO pieces checked by hand on tiny batches: KL estimate and early stop, value clipping,
+// return-spread reward scaling, timeout bootstrapping, explained variance.
+
+#include "core/base/rng.h"
+#include "learning/policy_net.h"
+#include "learning/ppo.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace vp::learning {
+namespace {
+
+TEST(PpoLossTest, ApproxKlIsTheNonNegativeEstimatorOnAHandExample) {
+  // log r = +-0.5: mean((r - 1) - log r) = cosh(0.5) - 1.
+  const torch::Tensor logp = torch::tensor({0.5f, -0.5f}), logp_old = torch::zeros({2});
+  const torch::Tensor zeros = torch::zeros({2});
+  const PpoLoss l = ComputePpoLoss(logp, logp_old, zeros, zeros, zeros, torch::zeros({3}), 0.2, 0.5, 0.0);
+  EXPECT_NEAR(l.approx_kl.item<double>(), std::cosh(0.5) - 1.0, 1e-6);
+}
+
+TEST(PpoLossTest, ValueClippingTakesTheLargerError) {
+  // Old value 1, new 2, return 2: plain error 0; clipped new value 1 + 0.5 = 1.5, error 0.25.
+  const torch::Tensor z = torch::zeros({1});
+  const torch::Tensor value = torch::tensor({2.0f}), ret = torch::tensor({2.0f}), old = torch::tensor({1.0f});
+  EXPECT_NEAR(ComputePpoLoss(z, z, z, value, ret, torch::zeros({3}), 0.2, 1.0, 0.0, old, 0.5).value.item<double>(),
+              0.25, 1e-6);
+  EXPECT_NEAR(ComputePpoLoss(z, z, z, value, ret, torch::zeros({3}), 0.2, 1.0, 0.0, old, 0.0).value.item<double>(),
+              0.0, 1e-6);
+}
+
+TEST(GaeTest, AChainCutByTheHorizonIsBootstrapped) {
+  // Two steps, not done, the state after the second is worth 2; gamma 0.9, lambda 1.
+  // delta1 = 1 + 0.9 * 2 - 0.5 = 2.3; delta0 = 1 + 0.9 * 0.5 - 0.5 = 0.95; A0 = 0.95 + 0.9 * 2.3.
+  const std::vector<float> r = {1, 1}, v = {0.5f, 0.5f}, boot = {0, 2};
+  const std::vector<std::uint8_t> done = {0, 0};
+  const std::vector<int> next = {1, -1};
+  std::vector<float> adv, ret;
+  ComputeGae(r, v, done, next, 0.9, 1.0, &adv, &ret, &boot);
+  EXPECT_NEAR(adv[1], 2.3, 1e-6);
+  EXPECT_NEAR(adv[0], 3.02, 1e-6);
+  // A mission that ended (done) is never bootstrapped, whatever the vector holds.
+  const std::vector<std::uint8_t> ended = {0, 1};
+  ComputeGae(r, v, ended, next, 0.9, 1.0, &adv, &ret, &boot);
+  EXPECT_NEAR(adv[1], 0.5, 1e-6);
+}
+
+TEST(RewardScalingTest, RunningMomentsMergeLikeOneBatch) {
+  RunningMoments split, whole;
+  split.Add({1, 2, 3});
+  split.Add({10, 20});
+  whole.Add({1, 2, 3, 10, 20});
+  EXPECT_NEAR(split.mean, whole.mean, 1e-9);
+  EXPECT_NEAR(split.var, whole.var, 1e-9);
+  EXPECT_NEAR(split.count, whole.count, 1e-12);
+}
+
+TEST(RewardScalingTest, RewardsAreDividedByTheSpreadOfTheDiscountedReturn) {
+  // Samples A0, B0, A1 (A's chain 0 -> 2), rewards 1, 4, 2, gamma 0.5: returns 1, 4, 2 + 0.5.
+  // Batch mean 2.5, variance 1.5, merged with the prior (mean 0, var 1, count 1e-4):
+  // var = (1e-4 * 1 + 3 * 1.5 + 2.5^2 * 1e-4 * 3 / 3.0001) / 3.0001.
+  Rollout r;
+  r.reward = {1, 4, 2};
+  r.next = {2, -1, -1};
+  RunningMoments m;
+  ScaleRewardsByReturnSpread(0.5, 1.0, &m, &r);
+  const double var = (1e-4 + 4.5 + 6.25 * 1e-4 * 3.0 / 3.0001) / 3.0001;
+  const double scale = 1.0 / std::sqrt(var + 1e-8);
+  EXPECT_NEAR(m.var, var, 1e-9);
+  EXPECT_NEAR(r.reward[0], 1.0 * scale, 1e-6);
+  EXPECT_NEAR(r.reward[1], 1.0, 1e-7);  // 4 * scale = 3.27, clipped to 1
+  EXPECT_NEAR(r.reward[2], 1.0, 1e-7);  // 2 * scale = 1.63, clipped
+}
+
+TEST(ExplainedVarianceTest, PerfectConstantAndWorse) {
+  const std::vector<float> ret = {1, 2, 3, 4};
+  EXPECT_NEAR(ExplainedVariance(ret, ret), 1.0, 1e-9);
+  EXPECT_NEAR(ExplainedVariance({2.5f, 2.5f, 2.5f, 2.5f}, ret), 0.0, 1e-9);
+  EXPECT_LT(ExplainedVariance({4, 3, 2, 1}, ret), 0.0);
+}
+
+// A rollout of random observations and actions whose old log-probabilities are the net's own.
+Rollout RandomRollout(PolicyNet& net, int n, std::uint64_t seed) {
+  core::Rng rng(seed);
+  Rollout r;
+  r.obs.Clear();
+  for (int a = 0; a < n; ++a) {
+    r.obs.agent_uav.push_back(0);
+    for (int f = 0; f < core::kEgoFeatures; ++f) r.obs.ego.push_back(static_cast<float>(rng.Uniform(-2, 2)));
+    for (int k = 0; k < 2 * core::kEntityFeatures; ++k) r.obs.entities.push_back(static_cast<float>(rng.Uniform(-2, 2)));
+    r.obs.entity_offset.push_back(r.obs.entity_offset.back() + 2);
+    ++r.obs.num_agents;
+    for (int d = 0; d < 3; ++d) r.actions.push_back(static_cast<float>(rng.Normal()));
+    r.advantage.push_back(static_cast<float>(rng.Normal()));
+    r.returns.push_back(static_cast<float>(rng.Normal()));
+  }
+  torch::NoGradGuard no_grad;
+  auto [mean, value] = net->Forward(MakeBatch(r.obs));
+  const torch::Tensor lp = GaussianLogProb(torch::from_blob(r.actions.data(), {n, 3}), mean, net->log_std).contiguous();
+  r.logp.assign(lp.data_ptr<float>(), lp.data_ptr<float>() + n);
+  const torch::Tensor v = value.contiguous();
+  r.value.assign(v.data_ptr<float>(), v.data_ptr<float>() + n);
+  return r;
+}
+
+struct UpdateRun {
+  PpoStats stats;
+  double log_std;
+};
+
+UpdateRun RunUpdate(double target_kl, double lr, double log_std_max = 2.0) {
+  torch::manual_seed(3);
+  NetConfig c;
+  c.hidden1 = c.hidden2 = 16;
+  PolicyNet net(c);
+  Rollout r = RandomRollout(net, 64, 9);
+  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(lr));
+  torch::optim::Adam critic_opt(net->critic_parameters(), torch::optim::AdamOptions(lr));
+  PpoSettings s;
+  s.epochs = 3;
+  s.minibatch = 16;  // 4 minibatches per epoch
+  s.target_kl = target_kl;
+  s.entropy_coef = 1.0;  // pushes log std up every step
+  s.log_std_max = log_std_max;
+  core::Rng rng(4);
+  return {PpoUpdate(net, opt, critic_opt, r, s, &rng), net->log_std.max().item<double>()};
+}
+
+TEST(PpoUpdateTest, WithoutATargetKlEveryEpochRuns) {
+  const UpdateRun run = RunUpdate(0.0, 1e-2);
+  EXPECT_EQ(run.stats.epochs_run, 3);
+  EXPECT_EQ(run.stats.minibatches, 12);
+  EXPECT_FALSE(run.stats.stopped_early);
+  EXPECT_GT(run.stats.approx_kl, 1e-3);  // the steps are large: the early stop below must bite
+}
+
+TEST(PpoUpdateTest, StopsAtTheFirstMinibatchPastOneAndAHalfTargets) {
+  // The first minibatch sees the policy the samples came from (KL ~ 0 < 1.5 target); after
+  // one step of learning rate 1e-2 the KL is far above 1.5e-4: stop after the second.
+  const UpdateRun run = RunUpdate(1e-4, 1e-2);
+  EXPECT_TRUE(run.stats.stopped_early);
+  EXPECT_EQ(run.stats.epochs_run, 1);
+  EXPECT_EQ(run.stats.minibatches, 2);
+}
+
+TEST(PpoUpdateTest, LogStdStaysWithinItsBound) {
+  EXPECT_GT(RunUpdate(0.0, 1e-1).log_std, 0.0);
+  EXPECT_LE(RunUpdate(0.0, 1e-1, -0.4).log_std, -0.4 + 1e-7);
+}
+
+}  // namespace
+}  // namespace vp::learning
