@@ -36,6 +36,9 @@ void RegisterTrain(CLI::App* root, CommandList* commands) {
   app->add_flag("--force", args->request.force,
                 "without --resume: replace another run's files in a non-empty --out");
   app->add_option("--bc", args->request.bc_demos, "demonstrations file for a behaviour-cloning warm start");
+  app->add_option("--init", args->request.init_policy,
+                  "policy file to start from (its weights and input statistics; the config's "
+                  "architecture must match): PPO fine-tuning of a trained policy");
   app->add_option("--expert", args->expert,
                   "expert controller for DAgger rounds (config dagger_rounds): " + Controllers().Usages(" | "));
   AddSafetyOptions(app, &args->expert_safety, "--expert-safety");

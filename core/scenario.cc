@@ -59,6 +59,13 @@ ScenarioConfig LoadScenarioConfig(const std::string& path) {
     r.Read("limit", &c.reward.limit);
     r.Read("step", &c.reward.step);
     r.Read("progress", &c.reward.progress);
+    std::string unit = "step";
+    r.Read("unit", &unit);
+    if (unit == "second") {
+      c.reward.unit = RewardUnit::kPerSecond;
+    } else if (unit != "step") {
+      r.Fail("unit", "value '" + unit + "' must be step or second");
+    }
     r.Finish();
   }
   if (top.Has("link")) {

@@ -12,7 +12,14 @@ namespace vp::core {
 
 using geometry::Vec3;
 
-/// Reward constants of paper eq. 3, per UAV per step.
+/// How the dense terms of eq. 3 (limit, step, progress) are counted.
+enum class RewardUnit : std::uint8_t {
+  kPerStep,    ///< added every step as written (-2 per step: -20 per second of flight)
+  kPerSecond,  ///< rates per second, multiplied by dt each step: the reading under which a
+               ///< 6-UAV episode approaches the paper's Fig. 5 plateau near 500 (README)
+};
+
+/// Reward constants of paper eq. 3, per UAV (success, collision, boundary: per event/step).
 struct RewardConfig {
   double success = 100.0;     ///< on the step the mission succeeds
   double collision = -100.0;  ///< on the step the UAV collides (its mission ends)
@@ -20,6 +27,7 @@ struct RewardConfig {
   double limit = -1.0;        ///< commanded |a| > a_max or resulting |v| > v_max
   double step = -2.0;         ///< every step of an active mission
   double progress = 1.0;      ///< the distance to the destination decreased this step
+  RewardUnit unit = RewardUnit::kPerStep;  ///< of limit, step and progress
 };
 
 /// The vertiport edge link (issue 13): what a decentralised controller hears of the other

@@ -195,7 +195,7 @@ void Step(const Model& model, const std::vector<Vec3>& actions, EpisodeState* st
     double r = rw.step;
     if (ks.limit_exceeded) r += rw.limit;
     if ((u.p - u.mission.destination).norm() < before) r += rw.progress;
-    result->rewards[i] = r;
+    result->rewards[i] = rw.unit == RewardUnit::kPerSecond ? r * c.dt : r;
   }
 
   // 2. NCEs move on their own.

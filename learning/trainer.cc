@@ -674,6 +674,24 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
     throw io::ConfigError("dagger_rounds: value " + std::to_string(config.dagger_rounds) +
                           " needs an expert controller (--expert)");
   }
+  if (!resumed && !request.init_policy.empty()) {
+    // Fine-tuning: every parameter and buffer (input statistics included) of a trained policy.
+    const EncoderKind kind = net->config().encoder;
+    PolicyNet init = LoadPolicy(request.init_policy, &kind);
+    const NetConfig& a = init->config();
+    const NetConfig& b = net->config();
+    if (a.hidden1 != b.hidden1 || a.hidden2 != b.hidden2 || a.embedding != b.embedding ||
+        a.nno_k != b.nno_k || a.pooling != b.pooling || a.sensing_range != b.sensing_range) {
+      throw io::ConfigError(request.init_policy + ": architecture: differs from the training config "
+                            "(hidden sizes, embedding, nno_k, pooling or sensing_range)");
+    }
+    torch::NoGradGuard no_grad;
+    auto src = init->named_parameters();
+    for (auto& p : net->named_parameters()) p.value().copy_(src[p.key()]);
+    auto src_buffers = init->named_buffers();
+    for (auto& b : net->named_buffers()) b.value().copy_(src_buffers[b.key()]);
+    net->log_std.fill_(config.init_log_std);  // the exploration noise is the config's
+  }
   if (!resumed) {
     // Warm start: the actor imitates the expert; the value head learns from scratch in PPO.
     DemoSet data;

@@ -87,6 +87,7 @@ struct TrainRequest {
   bool resume = false;
   bool force = false;                ///< without resume: replace another run's files in out_dir
   std::string bc_demos;              ///< demonstrations file for a warm start ("" = none)
+  std::string init_policy;           ///< policy file whose weights start training ("" = none)
   bool progress = true;              ///< one progress line per iteration on stderr
   core::Controller* expert = nullptr; ///< labels states for DAgger (not owned)
 };

@@ -20,4 +20,5 @@ delta: 0.1               # collision margin [choice: the authors' prototype]
 eps_dis: 0.1             # success distance
 eps_spd: 0.2             # success speed [choice: the paper gives no value]
 sensing_range: 3.0       # surface distance of observed entities [choice]
-reward: {success: 100, collision: -100, boundary: -100, limit: -1, step: -2, progress: 1}
+reward: {success: 100, collision: -100, boundary: -100, limit: -1, step: -2, progress: 1,
+         unit: second}     # limit, step, progress per second (x dt): Fig. 5 reading, README

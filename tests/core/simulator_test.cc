@@ -13,6 +13,11 @@ using testing::EditedModel;
 using testing::PaperModel;
 using testing::QuietState;
 
+// A dense reward term (limit, step, progress) as the scenario counts it per step.
+double Dense(const ScenarioConfig& c, double per_step) {
+  return c.reward.unit == RewardUnit::kPerSecond ? per_step * c.dt : per_step;
+}
+
 Model StillNceModel() {
   return EditedModel([](ScenarioConfig* c) { c->nce_speed = 0.0; });
 }
@@ -175,11 +180,11 @@ TEST(StepTest, BoundaryViolationPenalisesEveryStepOutsideWithoutEndingTheMission
   Step(model, zero, &s, &r);
   EXPECT_TRUE(s.uavs[0].active());
   EXPECT_EQ(s.uavs[0].boundary_exits, 1);
-  EXPECT_DOUBLE_EQ(r.rewards[0], c.reward.step + c.reward.boundary);
+  EXPECT_DOUBLE_EQ(r.rewards[0], Dense(c, c.reward.step) + c.reward.boundary);
   ASSERT_EQ(r.events.size(), 1u);
   EXPECT_EQ(r.events[0].type, EventType::kBoundary);
   Step(model, zero, &s, &r);  // still outside: penalised again, no second exit
-  EXPECT_DOUBLE_EQ(r.rewards[0], c.reward.step + c.reward.boundary);
+  EXPECT_DOUBLE_EQ(r.rewards[0], Dense(c, c.reward.step) + c.reward.boundary);
   EXPECT_EQ(s.uavs[0].boundary_exits, 1);
   EXPECT_TRUE(r.events.empty());
 }
@@ -199,9 +204,32 @@ TEST(StepTest, SuccessNeedsBothDistanceAndSpeed) {
     EXPECT_EQ(s.uavs[0].status == UavStatus::kSuccess, k.success)
         << "distance " << k.distance << " speed " << k.speed;
     if (k.success) {
-      EXPECT_DOUBLE_EQ(r.rewards[0], c.reward.step + c.reward.progress + c.reward.success);
+      EXPECT_DOUBLE_EQ(r.rewards[0], Dense(c, c.reward.step + c.reward.progress) + c.reward.success);
       EXPECT_EQ(s.uavs[0].end_step, 1);
     }
+  }
+}
+
+TEST(RewardTest, PerSecondUnitScalesOnlyTheDenseTermsByDt) {
+  for (RewardUnit unit : {RewardUnit::kPerStep, RewardUnit::kPerSecond}) {
+    const Model model = EditedModel([unit](ScenarioConfig* c) {
+      c->nce_speed = 0.0;
+      c->reward = {1000.0, -700.0, -300.0, -5.0, -2.0, 3.0, unit};
+    });
+    const double k = unit == RewardUnit::kPerSecond ? 0.1 : 1.0;  // dt = 0.1 s
+    std::vector<Vec3> a(model.config().num_uavs, Vec3::Zero());
+    a[0] = Vec3(-2.0, 0, 0);  // over the limit, away from the destination
+    EpisodeState s = QuietState(model);
+    s.uavs[0].mission.destination = s.uavs[0].p + Vec3(1, 0, 0);
+    StepResult r;
+    Step(model, a, &s, &r);
+    EXPECT_DOUBLE_EQ(r.rewards[0], k * (-2.0 - 5.0));
+    s = QuietState(model);
+    s.uavs[0].p = Vec3(0.0, 0.0, 1.0);  // collision at the spine: the event term is not scaled
+    s.uavs[0].mission.destination = s.uavs[0].p;
+    std::fill(a.begin(), a.end(), Vec3::Zero());
+    Step(model, a, &s, &r);
+    EXPECT_DOUBLE_EQ(r.rewards[0], k * -2.0 - 700.0);
   }
 }
 
