@@ -1,8 +1,9 @@
 # The one `vertiport` binary; every *_command.cc registers one subcommand.
+add_subdirectory(bench)
 file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_command.cc)
 add_executable(vertiport main.cc controller_factory.cc ${command_sources})
 target_include_directories(vertiport PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(vertiport PRIVATE vp::geometry vp::geometry_exact vp::core vp::planners CLI11::CLI11)
+target_link_libraries(vertiport PRIVATE vp::geometry vp::geometry_exact vp::core vp::planners vp::bench CLI11::CLI11)
 if(TARGET vp::safety)
   target_link_libraries(vertiport PRIVATE vp::safety)
 endif()

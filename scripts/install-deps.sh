@@ -15,6 +15,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   pybind11-dev python3-dev python3-numpy python3-pytest python3-torch
   clang
+  libopenmpi-dev openmpi-bin python3-matplotlib
 )
 # The HTML viewer (apps/web, bundled with npm) and its browser tests: Debian's chromium; Debian's
 # nodejs and npm only when none is on the PATH (a newer Node.js already installed is kept).

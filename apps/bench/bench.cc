@@ -1,0 +1,368 @@
+#include "apps/bench/bench.h"
+
+#include "apps/bench/paired_stats.h"
+#include "core/base/atomic_file.h"
+#include "core/base/format.h"
+#include "core/base/rng.h"
+#include "core/metrics.h"
+#include "geometry/vertiport_structure.h"
+
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <stdexcept>
+
+namespace vp::bench {
+namespace {
+
+// A block of episodes of one cell: what a rank runs with a freshly made controller, so that a
+// block's result never depends on which blocks ran before it in the same process.
+struct Unit {
+  int cell = 0;
+  std::int64_t first_episode = 0;
+  std::int64_t episodes = 0;
+};
+
+std::vector<Unit> PlanUnits(const Suite& suite, const std::vector<Cell>& cells) {
+  std::vector<Unit> units;
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    const std::int64_t n = suite.variants[cells[i].variant].episodes;
+    for (std::int64_t first = 0; first < n; first += suite.block_episodes) {
+      units.push_back({static_cast<int>(i), first, std::min(suite.block_episodes, n - first)});
+    }
+  }
+  return units;
+}
+
+class ProgressLine {
+ public:
+  ProgressLine(bool enabled, const Ranks& ranks, std::int64_t cells, std::int64_t episodes)
+      : enabled_(enabled), tty_(::isatty(STDERR_FILENO)), ranks_(ranks), cells_(cells),
+        episodes_(episodes), start_(Clock::now()), last_(start_) {}
+
+  void Update(std::int64_t cells_done, std::int64_t episodes_done) {
+    if (!enabled_) return;
+    const auto now = Clock::now();
+    const bool last = episodes_done == episodes_;
+    // On a terminal the line redraws in place; in a log, one line every 30 s and the last.
+    if (!tty_ && !last && std::chrono::duration<double>(now - last_).count() < 30.0) return;
+    last_ = now;
+    const double s = std::chrono::duration<double>(now - start_).count();
+    const double rate = s > 0 ? episodes_done / s : 0.0;
+    const double left = rate > 0 ? (episodes_ - episodes_done) / rate : 0.0;
+    const std::string share =
+        ranks_.size() > 1 ? io::Format(" (rank 0 of %d: its share)", ranks_.size()) : std::string();
+    std::fprintf(stderr, "%sbench: %lld/%lld cells, %lld/%lld episodes, %.1f episodes/s, %dm%02ds left%s%s",
+                 tty_ ? "\r" : "", (long long)cells_done, (long long)cells_, (long long)episodes_done,
+                 (long long)episodes_, rate, int(left) / 60, int(left) % 60, share.c_str(),
+                 tty_ && !last ? "" : "\n");
+    std::fflush(stderr);
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  bool enabled_, tty_;
+  const Ranks& ranks_;
+  std::int64_t cells_, episodes_;
+  Clock::time_point start_, last_;
+};
+
+// A unit's result as JSON (CBOR on the wire): integers and doubles round-trip exactly.
+nlohmann::json UnitToJson(std::size_t index, const core::RunResult& run, bool has_safety,
+                          const SafetyCounts& s) {
+  nlohmann::json m = nlohmann::json::array();
+  for (const core::MissionRecord& r : run.missions) {
+    m.push_back({r.episode, r.uav, int(r.type), int(r.outcome), int(r.collision), r.partner,
+                 r.arrival_time_s, r.boundary_exits, r.min_clearance_m, r.reward});
+  }
+  return {{"unit", index},
+          {"missions", std::move(m)},
+          {"episode_rewards", run.episode_rewards},
+          {"counters", {run.env_steps, run.non_finite_actions, run.limit_exceeded_steps}},
+          {"times", {run.wall_time_s, run.sim_time_s, run.controller_time_s}},
+          {"safety", {has_safety, s.uav_steps, s.modified_actions, s.fallbacks, s.infeasible, s.solver_calls}}};
+}
+
+void AppendUnit(const nlohmann::json& j, Cell* cell) {
+  core::RunResult& run = cell->run;
+  for (const auto& r : j.at("missions")) {
+    core::MissionRecord m;
+    m.episode = r[0].get<std::int64_t>();
+    m.uav = r[1].get<int>();
+    m.type = static_cast<core::MissionType>(r[2].get<int>());
+    m.outcome = static_cast<core::UavStatus>(r[3].get<int>());
+    m.collision = static_cast<core::CollisionKind>(r[4].get<int>());
+    m.partner = r[5].get<int>();
+    m.arrival_time_s = r[6].get<double>();
+    m.boundary_exits = r[7].get<int>();
+    m.min_clearance_m = r[8].get<double>();
+    m.reward = r[9].get<double>();
+    run.missions.push_back(m);
+  }
+  for (const auto& x : j.at("episode_rewards")) run.episode_rewards.push_back(x.get<double>());
+  const auto& c = j.at("counters");
+  run.env_steps += c[0].get<std::int64_t>();
+  run.non_finite_actions += c[1].get<std::int64_t>();
+  run.limit_exceeded_steps += c[2].get<std::int64_t>();
+  const auto& t = j.at("times");
+  run.wall_time_s += t[0].get<double>();
+  run.sim_time_s += t[1].get<double>();
+  run.controller_time_s += t[2].get<double>();
+  const auto& s = j.at("safety");
+  cell->has_safety = s[0].get<bool>();
+  cell->safety.uav_steps += s[1].get<std::int64_t>();
+  cell->safety.modified_actions += s[2].get<std::int64_t>();
+  cell->safety.fallbacks += s[3].get<std::int64_t>();
+  cell->safety.infeasible += s[4].get<std::int64_t>();
+  cell->safety.solver_calls += s[5].get<std::int64_t>();
+}
+
+SafetyCounts ReadSafetyCounts(const nlohmann::json& stats, bool* has) {
+  SafetyCounts s;
+  *has = stats.contains("safety_stats");
+  if (!*has) return s;
+  const nlohmann::json& j = stats.at("safety_stats");
+  s.uav_steps = j.value("uav_steps", std::int64_t{0});
+  s.modified_actions = j.value("modified_actions", std::int64_t{0});
+  s.fallbacks = j.value("fallbacks", std::int64_t{0});
+  s.infeasible = j.value("infeasible", std::int64_t{0});
+  s.solver_calls = j.value("solver_calls", std::int64_t{0});
+  return s;
+}
+
+std::string CsvField(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+}  // namespace
+
+std::vector<Cell> PlanCells(const Suite& suite) {
+  std::vector<Cell> cells;
+  for (std::size_t v = 0; v < suite.variants.size(); ++v) {
+    for (std::size_t c = 0; c < suite.controllers.size(); ++c) {
+      if (!suite.variants[v].all_controllers && !suite.controllers[c].sweeps) continue;
+      Cell cell;
+      cell.variant = static_cast<int>(v);
+      cell.controller = static_cast<int>(c);
+      cells.push_back(std::move(cell));
+    }
+  }
+  return cells;
+}
+
+std::vector<Cell> RunBench(const Suite& suite, const ControllerFactory& factory, const Ranks& ranks,
+                           const BenchOptions& options) {
+  std::vector<Cell> cells = PlanCells(suite);
+  const std::vector<Unit> units = PlanUnits(suite, cells);
+  const geometry::VertiportStructure structure =
+      geometry::VertiportStructure::Load(suite.variants.front().config.vertiport_file);
+  std::map<int, core::Model> models;  // per variant, built when first needed
+  auto model_of = [&](int variant) -> const core::Model& {
+    auto it = models.find(variant);
+    if (it == models.end()) it = models.emplace(variant, core::Model(suite.variants[variant].config, structure)).first;
+    return it->second;
+  };
+
+  // Units go round-robin over the ranks: consecutive blocks of a cell land on different ranks,
+  // so every rank gets a share of the expensive cells.
+  std::int64_t my_episodes = 0, my_cells = 0;
+  std::vector<int> my_units_left(cells.size(), 0);
+  for (std::size_t u = 0; u < units.size(); ++u) {
+    if (static_cast<int>(u % ranks.size()) != ranks.rank()) continue;
+    my_episodes += units[u].episodes;
+    if (my_units_left[units[u].cell]++ == 0) ++my_cells;
+  }
+  ProgressLine progress(options.progress && ranks.root(), ranks, my_cells, my_episodes);
+  progress.Update(0, 0);
+  nlohmann::json mine = nlohmann::json::array();
+  std::int64_t episodes_done = 0, cells_done = 0;
+  for (std::size_t u = 0; u < units.size(); ++u) {
+    if (static_cast<int>(u % ranks.size()) != ranks.rank()) continue;
+    const Unit& unit = units[u];
+    const Cell& cell = cells[unit.cell];
+    const core::Model& model = model_of(cell.variant);
+    std::unique_ptr<core::Controller> controller = factory(suite.controllers[cell.controller], model);
+    core::RunOptions run_options;
+    run_options.episodes = unit.episodes;
+    run_options.seed = suite.seed;
+    run_options.first_episode = unit.first_episode;
+    const core::RunResult run = core::RunEpisodes(model, controller.get(), run_options);
+    nlohmann::json stats = nlohmann::json::object();
+    controller->WriteStats(&stats);
+    bool has_safety = false;
+    const SafetyCounts safety = ReadSafetyCounts(stats, &has_safety);
+    mine.push_back(UnitToJson(u, run, has_safety, safety));
+    episodes_done += unit.episodes;
+    if (--my_units_left[unit.cell] == 0) ++cells_done;
+    progress.Update(cells_done, episodes_done);
+  }
+
+  const std::vector<std::string> parts = ranks.GatherToRoot(
+      [&] { const std::vector<std::uint8_t> b = nlohmann::json::to_cbor(mine); return std::string(b.begin(), b.end()); }());
+  if (!ranks.root()) return {};
+  // Merge in unit order (a cell's blocks in episode order), whichever rank ran them.
+  std::vector<nlohmann::json> by_unit(units.size());
+  for (const std::string& part : parts) {
+    for (auto& j : nlohmann::json::from_cbor(part)) {
+      const std::size_t index = j.at("unit").get<std::size_t>();
+      by_unit.at(index) = std::move(j);
+    }
+  }
+  for (std::size_t u = 0; u < units.size(); ++u) {
+    if (by_unit[u].is_null()) throw std::logic_error("bench: unit " + std::to_string(u) + " was not run");
+    AppendUnit(by_unit[u], &cells[units[u].cell]);
+  }
+  return cells;
+}
+
+const std::vector<std::string>& TimingColumns() {
+  static const std::vector<std::string> columns = {"wall_time_s", "env_steps_per_s"};
+  return columns;
+}
+
+void WriteCellsCsv(const Suite& suite, const std::vector<Cell>& cells, const std::string& path) {
+  io::AtomicFile file(path);
+  std::ostream& out = file.stream();
+  out << "controller,safety,axis,value,episodes,seed,missions,success_rate,collision_rate,timeout_rate,"
+         "uav_uav_rate,uav_structure_rate,uav_nce_rate,success_ci_lo,success_ci_hi,collision_ci_lo,"
+         "collision_ci_hi,timeout_ci_lo,timeout_ci_hi,arrival_mean_s,arrival_std_s,arrival_median_s,"
+         "arrival_p5_s,arrival_p95_s,successes,collisions,timeouts,uav_uav,uav_structure,uav_nce,"
+         "boundary_exits,min_clearance_m,mean_episode_reward,env_steps,safety_uav_steps,"
+         "safety_interventions,safety_intervention_rate,safety_fallbacks";
+  for (const std::string& c : TimingColumns()) out << ',' << c;
+  out << '\n';
+  for (const Cell& cell : cells) {
+    const SuiteController& c = suite.controllers[cell.controller];
+    const ScenarioVariant& v = suite.variants[cell.variant];
+    const core::RunSummary s = core::Summarise(cell.run);
+    const std::int64_t n = s.uav_missions;
+    auto rate = [n](std::int64_t k) { return n > 0 ? double(k) / n : 0.0; };
+    const core::Interval ok = core::WilsonInterval(s.successes, n);
+    const core::Interval col = core::WilsonInterval(s.collisions, n);
+    const core::Interval to = core::WilsonInterval(s.timeouts, n);
+    const core::DistributionStats& a = s.arrival_time_s;
+    out << CsvField(c.controller) << ',' << CsvField(c.safety) << ',' << CsvField(v.axis) << ','
+        << CsvField(v.value) << ',' << v.episodes << ',' << suite.seed << ',' << n;
+    out << io::Format(",%.6f,%.6f,%.6f,%.6f,%.6f,%.6f", rate(s.successes), rate(s.collisions),
+                      rate(s.timeouts), rate(s.uav_uav), rate(s.uav_structure), rate(s.uav_nce));
+    out << io::Format(",%.6f,%.6f,%.6f,%.6f,%.6f,%.6f", ok.lo, ok.hi, col.lo, col.hi, to.lo, to.hi);
+    out << io::Format(",%.4f,%.4f,%.4f,%.4f,%.4f", a.mean, a.std, a.median, a.p5, a.p95);
+    out << io::Format(",%lld,%lld,%lld,%lld,%lld,%lld,%lld", (long long)s.successes, (long long)s.collisions,
+                      (long long)s.timeouts, (long long)s.uav_uav, (long long)s.uav_structure,
+                      (long long)s.uav_nce, (long long)s.boundary_violations);
+    out << io::Format(",%.6f,%.4f,%lld", n > 0 ? s.min_clearance_m : 0.0, s.episode_reward.mean,
+                      (long long)cell.run.env_steps);
+    if (cell.has_safety) {
+      const SafetyCounts& sc = cell.safety;
+      out << io::Format(",%lld,%lld,%.6f,%lld", (long long)sc.uav_steps, (long long)sc.modified_actions,
+                        sc.uav_steps > 0 ? double(sc.modified_actions) / sc.uav_steps : 0.0,
+                        (long long)sc.fallbacks);
+    } else {
+      out << ",,,,";
+    }
+    const double wall = cell.run.wall_time_s;
+    out << io::Format(",%.3f,%.0f\n", wall, wall > 0 ? cell.run.env_steps / wall : 0.0);
+  }
+  file.Commit();
+}
+
+void WriteCellsJson(const Suite& suite, const std::vector<Cell>& cells, const std::string& path) {
+  const geometry::VertiportStructure structure =
+      geometry::VertiportStructure::Load(suite.variants.front().config.vertiport_file);
+  nlohmann::json j;
+  j["suite"] = suite.file;
+  j["scenario"] = suite.scenario;
+  j["seed"] = suite.seed;
+  j["block_episodes"] = suite.block_episodes;
+  j["timing_fields"] = {"wall_time_s", "env_steps_per_s", "sim_only_env_steps_per_s", "controller_time_s"};
+  nlohmann::json& list = j["cells"] = nlohmann::json::array();
+  for (const Cell& cell : cells) {
+    const SuiteController& c = suite.controllers[cell.controller];
+    const ScenarioVariant& v = suite.variants[cell.variant];
+    const core::Model model(v.config, structure);
+    nlohmann::json e;
+    e["controller"] = c.controller;
+    e["safety"] = c.safety;
+    e["axis"] = v.axis;
+    e["value"] = v.value;
+    e["episodes"] = v.episodes;
+    e["seed"] = suite.seed;
+    e["scenario"] = {{"uav_count", v.config.num_uavs},
+                     {"nce_count", v.config.num_nces},
+                     {"nce_speed", v.config.nce_speed},
+                     {"link", {{"latency_ms", v.config.link.latency_ms},
+                               {"jitter_ms", v.config.link.jitter_ms},
+                               {"loss", v.config.link.loss}}}};
+    core::WriteSummaryJson(core::Summarise(cell.run), cell.run, &e);
+    core::WriteStructureBreakdown(model, cell.run, &e["structure_collisions_by_component"]);
+    if (cell.has_safety) {
+      e["safety_counts"] = {{"uav_steps", cell.safety.uav_steps},
+                            {"modified_actions", cell.safety.modified_actions},
+                            {"fallbacks", cell.safety.fallbacks},
+                            {"infeasible", cell.safety.infeasible},
+                            {"solver_calls", cell.safety.solver_calls}};
+    }
+    std::vector<double> arrivals;
+    for (const core::MissionRecord& m : cell.run.missions) {
+      if (m.outcome == core::UavStatus::kSuccess) arrivals.push_back(m.arrival_time_s);
+    }
+    e["arrival_times_s"] = arrivals;
+    list.push_back(std::move(e));
+  }
+  io::WriteFileAtomically(path, j.dump(1) + "\n");
+}
+
+void WritePairedCsv(const Suite& suite, const std::vector<Cell>& cells, int replicates,
+                    const std::string& path) {
+  io::AtomicFile file(path);
+  std::ostream& out = file.stream();
+  out << "axis,value,controller_a,safety_a,controller_b,safety_b,episodes,missions,success_a,"
+         "success_b,difference,both_success,only_a,only_b,neither,mcnemar_exact_p,bootstrap_ci_lo,"
+         "bootstrap_ci_hi,bootstrap_replicates\n";
+  for (std::size_t v = 0; v < suite.variants.size(); ++v) {
+    std::vector<const Cell*> group;
+    for (const Cell& c : cells) {
+      if (c.variant == static_cast<int>(v)) group.push_back(&c);
+    }
+    std::uint64_t pair = 0;
+    for (std::size_t i = 0; i < group.size(); ++i) {
+      for (std::size_t k = i + 1; k < group.size(); ++k, ++pair) {
+        const auto& ma = group[i]->run.missions;
+        const auto& mb = group[k]->run.missions;
+        if (ma.size() != mb.size()) throw std::logic_error("bench: paired cells differ in missions");
+        std::vector<bool> a, b;
+        std::vector<std::int64_t> episode;
+        for (std::size_t m = 0; m < ma.size(); ++m) {
+          if (ma[m].episode != mb[m].episode || ma[m].uav != mb[m].uav) {
+            throw std::logic_error("bench: paired cells differ in missions");
+          }
+          a.push_back(ma[m].outcome == core::UavStatus::kSuccess);
+          b.push_back(mb[m].outcome == core::UavStatus::kSuccess);
+          episode.push_back(ma[m].episode);
+        }
+        const PairedComparison r =
+            ComparePaired(a, b, episode, replicates, core::DeriveSeed(suite.seed, v, pair));
+        const SuiteController& ca = suite.controllers[group[i]->controller];
+        const SuiteController& cb = suite.controllers[group[k]->controller];
+        const ScenarioVariant& sv = suite.variants[v];
+        out << CsvField(sv.axis) << ',' << CsvField(sv.value) << ',' << CsvField(ca.controller) << ','
+            << CsvField(ca.safety) << ',' << CsvField(cb.controller) << ',' << CsvField(cb.safety) << ','
+            << r.episodes << ',' << r.missions;
+        const double n = r.missions > 0 ? double(r.missions) : 1.0;
+        out << io::Format(",%.6f,%.6f,%.6f,%lld,%lld,%lld,%lld,%.6g,%.6f,%.6f,%d\n",
+                          (r.both + r.only_a) / n, (r.both + r.only_b) / n, r.difference,
+                          (long long)r.both, (long long)r.only_a, (long long)r.only_b,
+                          (long long)r.neither, r.p_value, r.ci_lo, r.ci_hi, r.replicates);
+      }
+    }
+  }
+  file.Commit();
+}
+
+}  // namespace vp::bench

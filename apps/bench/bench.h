@@ -1,0 +1,64 @@
+#pragma once
+/// Runs a suite: every cell (controller x scenario variant) in blocks of seeded episodes,
+/// shared across the ranks, gathered on rank 0 in a fixed order so that the numbers do not
+/// depend on how many ranks ran them; then the tables of the output directory.
+
+#include "apps/bench/ranks.h"
+#include "apps/bench/suite.h"
+#include "core/controller.h"
+#include "core/runner.h"
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace vp::bench {
+
+/// Makes a suite's controller (with its safety layer) for a model; throws io::ConfigError.
+using ControllerFactory =
+    std::function<std::unique_ptr<core::Controller>(const SuiteController&, const core::Model&)>;
+
+/// Counts of the safety layer over a cell's UAV steps (summed over blocks; no timings).
+struct SafetyCounts {
+  std::int64_t uav_steps = 0;
+  std::int64_t modified_actions = 0;  ///< the layer changed the command (interventions)
+  std::int64_t fallbacks = 0;
+  std::int64_t infeasible = 0;
+  std::int64_t solver_calls = 0;
+};
+
+/// One row of cells.csv.
+struct Cell {
+  int variant = 0;     ///< index into Suite::variants
+  int controller = 0;  ///< index into Suite::controllers
+  core::RunResult run;  ///< missions of all blocks, in episode order
+  bool has_safety = false;
+  SafetyCounts safety;
+};
+
+struct BenchOptions {
+  bool progress = true;          ///< the progress line on stderr (rank 0)
+  int bootstrap_replicates = 2000;
+};
+
+/// The cells in output order: per variant, its controllers in suite order.
+std::vector<Cell> PlanCells(const Suite& suite);
+
+/// Flies every cell; rank 0 returns them complete, other ranks return an empty vector.
+std::vector<Cell> RunBench(const Suite& suite, const ControllerFactory& factory, const Ranks& ranks,
+                           const BenchOptions& options);
+
+/// cells.csv: fixed columns, timing columns (wall_time_s, env_steps_per_s) last.
+void WriteCellsCsv(const Suite& suite, const std::vector<Cell>& cells, const std::string& path);
+/// cells.json: the same cells with the full summary of `vertiport run` (rates with intervals,
+/// arrival distribution, structure breakdown) and every arrival time.
+void WriteCellsJson(const Suite& suite, const std::vector<Cell>& cells, const std::string& path);
+/// paired.csv: per variant, every pair of its controllers on the same missions.
+void WritePairedCsv(const Suite& suite, const std::vector<Cell>& cells, int replicates,
+                    const std::string& path);
+
+/// Names of the timing columns of cells.csv (the only ones that may differ between runs).
+const std::vector<std::string>& TimingColumns();
+
+}  // namespace vp::bench

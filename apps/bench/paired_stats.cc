@@ -1,0 +1,77 @@
+#include "apps/bench/paired_stats.h"
+
+#include "core/base/rng.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+
+namespace vp::bench {
+
+double McNemarExactP(std::int64_t b, std::int64_t c) {
+  const std::int64_t n = b + c;
+  if (n == 0) return 1.0;
+  const std::int64_t k = std::min(b, c);
+  // Sum of C(n, i) / 2^n for i <= k in log space (n can be thousands of missions).
+  const double log_half_n = -double(n) * std::log(2.0);
+  double sum = 0.0;
+  for (std::int64_t i = 0; i <= k; ++i) {
+    sum += std::exp(std::lgamma(n + 1.0) - std::lgamma(i + 1.0) - std::lgamma(double(n - i) + 1.0) +
+                    log_half_n);
+  }
+  return std::min(1.0, 2.0 * sum);
+}
+
+PairedComparison ComparePaired(const std::vector<bool>& a, const std::vector<bool>& b,
+                               const std::vector<std::int64_t>& episode, int replicates,
+                               std::uint64_t seed) {
+  assert(a.size() == b.size() && a.size() == episode.size());
+  PairedComparison r;
+  r.missions = static_cast<std::int64_t>(a.size());
+  // Per episode: missions and the sum of (success A - success B).
+  std::vector<std::int64_t> missions, diff;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (i == 0 || episode[i] != episode[i - 1]) {
+      missions.push_back(0);
+      diff.push_back(0);
+    }
+    ++missions.back();
+    diff.back() += int(a[i]) - int(b[i]);
+    if (a[i] && b[i]) ++r.both;
+    else if (a[i]) ++r.only_a;
+    else if (b[i]) ++r.only_b;
+    else ++r.neither;
+  }
+  r.episodes = static_cast<std::int64_t>(missions.size());
+  if (r.missions == 0) return r;
+  r.difference = double(r.only_a - r.only_b) / double(r.missions);
+  r.p_value = McNemarExactP(r.only_a, r.only_b);
+
+  core::Rng rng(seed);
+  std::vector<double> stats;
+  stats.reserve(replicates);
+  const auto e = static_cast<std::uint32_t>(r.episodes);
+  for (int k = 0; k < replicates; ++k) {
+    std::int64_t m = 0, d = 0;
+    for (std::uint32_t i = 0; i < e; ++i) {
+      const std::uint32_t pick = rng.Below(e);
+      m += missions[pick];
+      d += diff[pick];
+    }
+    stats.push_back(double(d) / double(m));
+  }
+  r.replicates = replicates;
+  if (stats.empty()) return r;
+  std::sort(stats.begin(), stats.end());
+  auto quantile = [&](double q) {  // linear interpolation, as core::Describe
+    const double pos = q * (stats.size() - 1);
+    const std::size_t lo = static_cast<std::size_t>(std::floor(pos));
+    const std::size_t hi = std::min(lo + 1, stats.size() - 1);
+    return stats[lo] + (pos - lo) * (stats[hi] - stats[lo]);
+  };
+  r.ci_lo = quantile(0.025);
+  r.ci_hi = quantile(0.975);
+  return r;
+}
+
+}  // namespace vp::bench

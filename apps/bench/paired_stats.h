@@ -1,0 +1,33 @@
+#pragma once
+/// Paired comparison of two controllers that flew the same missions: McNemar's exact test on
+/// the discordant missions and a bootstrap interval of the success difference that resamples
+/// whole episodes (the missions of one episode share NCEs and neighbours, so they are not
+/// independent).
+
+#include <cstdint>
+#include <vector>
+
+namespace vp::bench {
+
+/// Two-sided exact McNemar p-value: with b missions where only A succeeded and c where only B
+/// did, 2 * P(X <= min(b, c)) for X ~ Binomial(b + c, 1/2), capped at 1; 1 when b + c = 0.
+double McNemarExactP(std::int64_t b, std::int64_t c);
+
+struct PairedComparison {
+  std::int64_t missions = 0;
+  std::int64_t episodes = 0;
+  std::int64_t both = 0, only_a = 0, only_b = 0, neither = 0;  ///< success counts
+  double difference = 0.0;  ///< success rate of A minus that of B
+  double p_value = 1.0;     ///< McNemarExactP(only_a, only_b)
+  double ci_lo = 0.0, ci_hi = 0.0;  ///< 95 % percentile bootstrap interval of the difference
+  int replicates = 0;
+};
+
+/// `a` and `b` are success flags per mission, `episode` the episode of each mission (same
+/// length, missions of an episode contiguous). The bootstrap draws `replicates` resamples of
+/// the episodes with a generator seeded by `seed`.
+PairedComparison ComparePaired(const std::vector<bool>& a, const std::vector<bool>& b,
+                               const std::vector<std::int64_t>& episode, int replicates,
+                               std::uint64_t seed);
+
+}  // namespace vp::bench

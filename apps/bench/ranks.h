@@ -1,0 +1,41 @@
+#pragma once
+/// The processes of one bench run. Started by `mpirun -np N` (Open MPI), the N ranks share the
+/// work and rank 0 gathers it; started directly, one process does everything. mpi.h stays
+/// inside ranks_mpi.cc (ranks_serial.cc when the build found no MPI).
+
+#include <string>
+#include <vector>
+
+namespace vp::bench {
+
+class Ranks {
+ public:
+  /// Joins the MPI job when the process was started by an MPI launcher (its environment says
+  /// so), else stands alone. Throws std::runtime_error if launched by mpirun in a build without
+  /// MPI (every rank would otherwise run the whole suite and write the same directory).
+  Ranks();
+  ~Ranks();
+  Ranks(const Ranks&) = delete;
+  Ranks& operator=(const Ranks&) = delete;
+
+  int rank() const { return rank_; }
+  int size() const { return size_; }
+  bool root() const { return rank_ == 0; }
+
+  /// Collective: the largest `code` over the ranks (0 when every rank is fine).
+  int MaxOverRanks(int code) const;
+  /// Collective: rank 0 receives every rank's bytes in rank order; the others get nothing.
+  std::vector<std::string> GatherToRoot(const std::string& mine) const;
+  /// Ends every rank (a rank that failed mid-run must not leave the others waiting).
+  [[noreturn]] void Abort(int code) const;
+
+ private:
+  int rank_ = 0;
+  int size_ = 1;
+  bool mpi_ = false;
+};
+
+/// True when the environment shows an MPI launcher (Open MPI, PMIx, PMI).
+bool LaunchedByMpi();
+
+}  // namespace vp::bench

@@ -1,0 +1,179 @@
+#include "apps/bench/suite.h"
+
+#include "apps/bench/scenario_axes.h"
+#include "core/base/config_reader.h"
+#include "geometry/vertiport_structure.h"
+
+#include <filesystem>
+#include <set>
+
+namespace vp::bench {
+namespace {
+
+std::string Resolve(const std::string& path, const std::string& suite_file) {
+  std::filesystem::path p(path);
+  if (p.is_relative()) p = std::filesystem::path(suite_file).parent_path() / p;
+  return p.lexically_normal().string();
+}
+
+bool IsYamlPath(const std::string& s) {
+  auto ends = [&](const std::string& tail) {
+    return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+  };
+  return ends(".yaml") || ends(".yml");
+}
+
+// "dream:../policies/dream.pt": families whose usage names a file argument get it resolved
+// against the suite file, like every path in the project's YAML.
+std::string ResolveController(const std::string& name, const core::ControllerSpec& spec,
+                              const std::string& suite_file) {
+  const std::string& usage = spec.usage;
+  const bool file_argument = usage.size() >= 5 && usage.compare(usage.size() - 5, 5, "file>") == 0;
+  if (!file_argument || spec.prefix.empty() || spec.prefix.back() != ':') return name;
+  return spec.prefix + Resolve(name.substr(spec.prefix.size()), suite_file);
+}
+
+std::int64_t ReadCount(io::MapReader* r, const std::string& key, std::int64_t value) {
+  int v = static_cast<int>(value);
+  r->Read(key, &v, 1, 1000000);
+  return v;
+}
+
+// One axis value, read as a number and applied with the axis' bounds.
+double ReadAxisValue(const YAML::Node& node, const std::string& where) {
+  if (!node.IsScalar()) throw io::ConfigError(where + ": must be a number");
+  try {
+    return node.as<double>();
+  } catch (const YAML::Exception&) {
+    throw io::ConfigError(where + ": value '" + node.Scalar() + "' is not a number");
+  }
+}
+
+// Checks a cell's scenario as loading it would: the reader's bounds (done by the axis table)
+// and the model's cross-field checks against the vertiport.
+void CheckCell(const ScenarioVariant& cell, const geometry::VertiportStructure& structure,
+               const std::string& where) {
+  try {
+    core::Model model(cell.config, structure);
+  } catch (const io::ConfigError& e) {
+    throw io::ConfigError(where + ": " + e.what());
+  }
+}
+
+}  // namespace
+
+Suite LoadSuite(const std::string& path, const core::ControllerRegistry& registry,
+                std::int64_t episodes_override) {
+  io::MapReader top(io::LoadYamlFile(path), path);
+  Suite s;
+  s.file = path;
+  std::string scenario;
+  top.Require("scenario", &scenario);
+  s.scenario = Resolve(scenario, path);
+  s.episodes = ReadCount(&top, "episodes", s.episodes);
+  s.sweep_episodes = top.Has("sweep_episodes") ? ReadCount(&top, "sweep_episodes", s.episodes) : s.episodes;
+  s.block_episodes = ReadCount(&top, "block_episodes", s.block_episodes);
+  top.Read("seed", &s.seed);
+  if (episodes_override > 0) s.episodes = s.sweep_episodes = episodes_override;
+
+  if (!top.Has("controllers")) top.Fail("controllers", "is required but missing");
+  const YAML::Node list = top.Node("controllers");
+  if (!list.IsSequence() || list.size() == 0) top.Fail("controllers", "must be a non-empty list");
+  std::set<std::pair<std::string, std::string>> seen;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const std::string field = "controllers[" + std::to_string(i) + "]";
+    if (!list[i].IsMap()) top.Fail(field, "must be a mapping {controller: ..., safety: ...}");
+    io::MapReader r(list[i], path, field);
+    SuiteController c;
+    r.Require("controller", &c.controller);
+    r.Read("safety", &c.safety);
+    r.Read("sweeps", &c.sweeps);
+    r.Finish();
+    const core::ControllerSpec* spec = registry.Find(c.controller);
+    if (!spec) {
+      r.Fail("controller", "unknown controller '" + c.controller + "' (known: " + registry.Usages(", ") + ")");
+    }
+    c.controller_resolved = ResolveController(c.controller, *spec, path);
+    c.safety_resolved = IsYamlPath(c.safety) ? Resolve(c.safety, path) : c.safety;
+    if (!seen.insert({c.controller, c.safety}).second) {
+      r.Fail("controller", "'" + c.controller + "' with safety '" + c.safety + "' is listed twice");
+    }
+    s.controllers.push_back(std::move(c));
+  }
+
+  // The base scenario, read by the scenario reader itself; its errors name the scenario file.
+  const core::ScenarioConfig base = core::LoadScenarioConfig(s.scenario);
+  const geometry::VertiportStructure structure = geometry::VertiportStructure::Load(base.vertiport_file);
+  ScenarioVariant base_variant;
+  base_variant.axis = "base";
+  base_variant.config = base;
+  base_variant.episodes = s.episodes;
+  base_variant.all_controllers = true;
+  CheckCell(base_variant, structure, path + ": scenario");
+  s.variants.push_back(base_variant);
+
+  if (top.Has("sweeps")) {
+    const YAML::Node sweeps = top.Node("sweeps");
+    if (!sweeps.IsMap()) top.Fail("sweeps", "must be a mapping axis: [values]");
+    for (const auto& kv : sweeps) {
+      const std::string name = kv.first.as<std::string>();
+      const std::string field = "sweeps." + name;
+      const ScenarioAxis* axis = FindScenarioAxis(name);
+      if (!axis) {
+        std::string known;
+        for (const ScenarioAxis& a : ScenarioAxes()) known += (known.empty() ? "" : ", ") + a.name;
+        throw io::ConfigError(path + ": " + field + ": unknown axis (known: " + known + ")");
+      }
+      if (!kv.second.IsSequence() || kv.second.size() == 0) {
+        throw io::ConfigError(path + ": " + field + ": must be a non-empty list of values");
+      }
+      std::set<double> values;
+      for (std::size_t i = 0; i < kv.second.size(); ++i) {
+        const std::string where = path + ": " + field + "[" + std::to_string(i) + "]";
+        ScenarioVariant cell;
+        cell.axis = name;
+        cell.config = base;
+        cell.episodes = s.sweep_episodes;
+        const double v = ReadAxisValue(kv.second[i], where);
+        ApplyScenarioAxis(*axis, v, where, &cell.config);
+        if (!values.insert(v).second) throw io::ConfigError(where + ": value listed twice");
+        cell.value = FormatAxisValue(*axis, v);
+        CheckCell(cell, structure, where);
+        s.variants.push_back(std::move(cell));
+      }
+    }
+  }
+  if (top.Has("points")) {
+    const YAML::Node points = top.Node("points");
+    if (!points.IsSequence()) top.Fail("points", "must be a list of {axis: value, ...}");
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const std::string field = path + ": points[" + std::to_string(i) + "]";
+      if (!points[i].IsMap() || points[i].size() == 0) {
+        throw io::ConfigError(field + ": must be a non-empty mapping {axis: value, ...}");
+      }
+      ScenarioVariant cell;
+      cell.config = base;
+      cell.episodes = s.sweep_episodes;
+      for (const auto& kv : points[i]) {
+        const std::string name = kv.first.as<std::string>();
+        const ScenarioAxis* axis = FindScenarioAxis(name);
+        if (!axis) throw io::ConfigError(field + "." + name + ": unknown axis");
+        const std::string where = field + "." + name;
+        ApplyScenarioAxis(*axis, ReadAxisValue(kv.second, where), where, &cell.config);
+        cell.axis += (cell.axis.empty() ? "" : "&") + name;
+        cell.value += (cell.value.empty() ? "" : "&") + FormatAxisValue(*axis, axis->get(cell.config));
+      }
+      CheckCell(cell, structure, field);
+      s.variants.push_back(std::move(cell));
+    }
+  }
+  top.Finish();
+  bool any_sweeping = false;
+  for (const SuiteController& c : s.controllers) any_sweeping |= c.sweeps;
+  if (s.variants.size() > 1 && !any_sweeping) {
+    top.Fail("controllers", "no controller has sweeps: true, so the sweeps and points would be empty");
+  }
+  return s;
+}
+
+}  // namespace vp::bench

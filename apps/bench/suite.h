@@ -1,0 +1,65 @@
+#pragma once
+/// A bench suite file: a base scenario, the controllers (each with a safety mode), how many
+/// seeded episodes, and the axes varied one at a time around the base (paper Fig. 7). Every path
+/// in it is relative to the suite file. See the README section "Bench" for the format.
+///
+/// ```yaml
+/// scenario: ../scenarios/paper.yaml
+/// episodes: 100          # per base cell (Table II)
+/// sweep_episodes: 40     # per sweep cell (default: episodes)
+/// seed: 1
+/// controllers:
+///   - {controller: potential, safety: none}
+///   - {controller: "dream:../policies/dream.pt", safety: "ipopt,braking_decel=0.5", sweeps: true}
+/// sweeps:
+///   uav.count: [4, 5, 6, 7, 8]
+/// points:                # axes set together, flown by the sweep controllers
+///   - {uav.count: 8, nce.count: 16, link.latency_ms: 100}
+/// ```
+
+#include "core/controller_registry.h"
+#include "core/scenario.h"
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace vp::bench {
+
+struct SuiteController {
+  std::string controller;           ///< as written: the label of its rows
+  std::string safety = "none";      ///< as written
+  std::string controller_resolved;  ///< with a file argument resolved against the suite file
+  std::string safety_resolved;      ///< a safety YAML file resolved the same way
+  bool sweeps = true;               ///< also flies the sweep cells and points
+};
+
+/// One scenario variant: the base, one value of one axis, or a point of several axes.
+struct ScenarioVariant {
+  std::string axis;   ///< "base", an axis name, or axis names joined by '&'
+  std::string value;  ///< "" for the base, the value(s) as written in cells.csv, joined by '&'
+  core::ScenarioConfig config;
+  std::int64_t episodes = 0;
+  bool all_controllers = false;  ///< the base: every controller; otherwise the sweep ones
+};
+
+struct Suite {
+  std::string file;
+  std::string scenario;  ///< resolved path of the base scenario
+  std::int64_t episodes = 100;
+  std::int64_t sweep_episodes = 100;
+  std::uint64_t seed = 1;
+  std::int64_t block_episodes = 10;  ///< episodes per work unit (what MPI ranks share)
+  std::vector<SuiteController> controllers;
+  std::vector<ScenarioVariant> variants;  ///< base first, then each axis value, then each point
+};
+
+/// Reads and checks a suite; throws io::ConfigError "<file>: <field>: <what>". Every cell's
+/// scenario is checked as the scenario reader would (bounds, UAVs against pads). Controller
+/// names are checked against `registry` (not made: that needs the policy files, see bench).
+/// `episodes_override` > 0 replaces both episode counts (the command's --episodes).
+Suite LoadSuite(const std::string& path, const core::ControllerRegistry& registry,
+                std::int64_t episodes_override = 0);
+
+}  // namespace vp::bench

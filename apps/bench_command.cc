@@ -1,0 +1,121 @@
+// `vertiport bench --suite FILE --out DIR [--episodes N]`: every controller of a suite on the
+// base scenario and on each value of each swept axis, the same seeded episodes for all; writes
+// cells.csv, cells.json and paired.csv (scripts/bench-figures.py draws the figures). Under
+// `mpirun -np N` the ranks share the episode blocks and rank 0 writes the same files.
+
+#include "apps/bench/bench.h"
+#include "apps/bench/ranks.h"
+#include "apps/bench/suite.h"
+#include "apps/command.h"
+#include "apps/controller_factory.h"
+#include "core/base/atomic_file.h"
+#include "core/base/config_reader.h"
+
+#include <iostream>
+#include <memory>
+
+namespace vp::apps {
+namespace {
+
+struct BenchArgs {
+  std::string suite;
+  std::string out;
+  std::int64_t episodes = 0;
+  bool force = false;
+  bool quiet = false;
+};
+
+std::unique_ptr<core::Controller> MakeSuiteController(const bench::SuiteController& c, const core::Model& model) {
+  SafetyOptions safety;
+  safety.layer = c.safety_resolved;
+  return ApplySafety(MakeController(c.controller_resolved, model), safety);
+}
+
+// Every controller is made once on the base scenario before anything runs, so a missing policy
+// file or a bad safety spec is reported against the suite, not after an hour of sweeps.
+void CheckControllers(const bench::Suite& suite) {
+  const core::Model model = core::Model::Load(suite.scenario);
+  for (std::size_t i = 0; i < suite.controllers.size(); ++i) {
+    const std::string field = suite.file + ": controllers[" + std::to_string(i) + "]";
+    try {
+      MakeSuiteController(suite.controllers[i], model);
+    } catch (const io::ConfigError& e) {
+      throw io::ConfigError(field + ": " + e.what());
+    }
+  }
+}
+
+int Bench(const BenchArgs& args) {
+  bench::Ranks ranks;
+  // Setup on every rank (the suite), the output directory on rank 0; all ranks then agree
+  // whether to go on, so that a bad suite never leaves a rank waiting for the others.
+  std::unique_ptr<bench::Suite> suite;
+  std::unique_ptr<io::OutputDirectory> out_dir;
+  int setup = 0;
+  std::string error;
+  try {
+    suite = std::make_unique<bench::Suite>(bench::LoadSuite(args.suite, Controllers(), args.episodes));
+    CheckControllers(*suite);
+    if (ranks.root()) out_dir = std::make_unique<io::OutputDirectory>(args.out, args.force);
+  } catch (const io::ConfigError& e) {
+    setup = 2;
+    error = e.what();
+  } catch (const std::exception& e) {
+    setup = 1;
+    error = OneLine(e.what());
+  }
+  const int agreed = ranks.MaxOverRanks(setup);
+  if (agreed != 0) {
+    if (ranks.root() && setup != 0) {
+      if (setup == 2) throw io::ConfigError(error);
+      throw std::runtime_error(error);
+    }
+    return agreed;  // the root reports; the other ranks leave quietly with the same code
+  }
+
+  bench::BenchOptions options;
+  options.progress = !args.quiet;
+  std::vector<bench::Cell> cells;
+  try {
+    cells = bench::RunBench(*suite, MakeSuiteController, ranks, options);
+  } catch (const std::exception& e) {
+    if (ranks.size() == 1) throw;
+    std::cerr << "error: vertiport bench: rank " << ranks.rank() << ": " << OneLine(e.what()) << "\n";
+    ranks.Abort(1);
+  }
+  if (!ranks.root()) return 0;
+
+  const std::string staging = out_dir->staging();
+  bench::WriteCellsCsv(*suite, cells, staging + "/cells.csv");
+  bench::WriteCellsJson(*suite, cells, staging + "/cells.json");
+  bench::WritePairedCsv(*suite, cells, options.bootstrap_replicates, staging + "/paired.csv");
+  out_dir->Commit();
+  std::int64_t episodes = 0;
+  for (const bench::Cell& c : cells) episodes += suite->variants[c.variant].episodes;
+  std::cout << "bench: " << cells.size() << " cells, " << episodes << " episodes, seed " << suite->seed
+            << (ranks.size() > 1 ? ", " + std::to_string(ranks.size()) + " ranks" : std::string()) << "\n"
+            << "wrote " << args.out << "/cells.csv, " << args.out << "/cells.json, " << args.out
+            << "/paired.csv\n";
+  return 0;
+}
+
+}  // namespace
+
+void RegisterBench(CLI::App* root, CommandList* commands) {
+  auto args = std::make_shared<BenchArgs>();
+  CLI::App* app = root->add_subcommand(
+      "bench", "Every controller of a suite on the base scenario and on each swept axis value "
+               "(cells.csv, cells.json, paired.csv); runs under mpirun too");
+  app->add_option("--suite", args->suite, "suite file (YAML; see README, section Bench)")->required();
+  app->add_option("--out", args->out, "output directory")->required();
+  app->add_option("--episodes", args->episodes,
+                  "episodes of every cell, base and sweeps (default: the suite's)")
+      ->check(CountValidator(1, 1000000));
+  app->add_flag("--force", args->force, "replace a non-empty --out directory");
+  app->add_flag("--quiet", args->quiet, "no progress line on stderr");
+  commands->push_back({app, [args]() { return Bench(*args); }});
+}
+
+}  // namespace vp::apps
+
+VP_REGISTER_COMMAND(45, vp::apps::RegisterBench);
