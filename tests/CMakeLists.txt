@@ -25,6 +25,9 @@ if(TARGET vp::safety)
     target_link_libraries(closed_loop_test PRIVATE vp::learning)
   endif()
 endif()
+if(TARGET vp::bench)
+  vp_add_test_folder(apps/bench vp::bench vp::planners)
+endif()
 if(TARGET vp::learning)
   # Learning tests exercise the networks directly, so they link LibTorch themselves.
   vp_add_test_folder(learning vp::core vp::planners vp::learning ${TORCH_LIBRARIES})
@@ -61,6 +64,18 @@ set_tests_properties(viewer_browser_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 
 
 # The binary against hostile inputs, one group per class of failure (tests/cli/hostile_inputs.sh).
 if(TARGET vertiport)
+  add_test(NAME bench_cli_test
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/bench/bench_cli_test.sh $<TARGET_FILE:vertiport>
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  # 2 MPI ranks write what one process writes (Open MPI from Debian; skipped without it).
+  find_package(MPI COMPONENTS CXX QUIET)
+  if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
+    add_test(NAME bench_mpi_test
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/bench/bench_cli_test.sh $<TARGET_FILE:vertiport>
+                     mpi ${MPIEXEC_EXECUTABLE}
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(bench_mpi_test PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+  endif()
   add_test(NAME cli_hostile_inputs
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile_inputs.sh $<TARGET_FILE:vertiport>
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

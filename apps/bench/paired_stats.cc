@@ -12,12 +12,23 @@ double McNemarExactP(std::int64_t b, std::int64_t c) {
   const std::int64_t n = b + c;
   if (n == 0) return 1.0;
   const std::int64_t k = std::min(b, c);
-  // Sum of C(n, i) / 2^n for i <= k in log space (n can be thousands of missions).
-  const double log_half_n = -double(n) * std::log(2.0);
   double sum = 0.0;
-  for (std::int64_t i = 0; i <= k; ++i) {
-    sum += std::exp(std::lgamma(n + 1.0) - std::lgamma(i + 1.0) - std::lgamma(double(n - i) + 1.0) +
-                    log_half_n);
+  if (n <= 8000) {
+    // Binomial coefficients by their recurrence in long double (exact integers while they fit
+    // in 64 bits, C(8000, 4000) < 1e2410 within range), scaled by 2^-n at the end.
+    long double term = 1.0L, total = 0.0L;
+    for (std::int64_t i = 0; i <= k; ++i) {
+      total += term;
+      term = term * static_cast<long double>(n - i) / static_cast<long double>(i + 1);
+    }
+    sum = static_cast<double>(std::ldexp(total, -static_cast<int>(n)));
+  } else {
+    // Larger tables: the terms in log space.
+    const double log_half_n = -double(n) * std::log(2.0);
+    for (std::int64_t i = 0; i <= k; ++i) {
+      sum += std::exp(std::lgamma(n + 1.0) - std::lgamma(i + 1.0) - std::lgamma(double(n - i) + 1.0) +
+                      log_half_n);
+    }
   }
   return std::min(1.0, 2.0 * sum);
 }

@@ -101,9 +101,15 @@ Suite LoadSuite(const std::string& path, const core::ControllerRegistry& registr
     s.controllers.push_back(std::move(c));
   }
 
-  // The base scenario, read by the scenario reader itself; its errors name the scenario file.
-  const core::ScenarioConfig base = core::LoadScenarioConfig(s.scenario);
-  const geometry::VertiportStructure structure = geometry::VertiportStructure::Load(base.vertiport_file);
+  // The base scenario, read by the scenario reader itself; its errors name both files.
+  core::ScenarioConfig base;
+  geometry::VertiportStructure structure;
+  try {
+    base = core::LoadScenarioConfig(s.scenario);
+    structure = geometry::VertiportStructure::Load(base.vertiport_file);
+  } catch (const io::ConfigError& e) {
+    throw io::ConfigError(path + ": scenario: " + e.what());
+  }
   ScenarioVariant base_variant;
   base_variant.axis = "base";
   base_variant.config = base;

@@ -1,0 +1,123 @@
+#!/usr/bin/env bash
+# `vertiport bench` end to end on a small suite: bad suites exit 2 with one error line and
+# leave no output; two runs write the same cells.csv (timing columns apart) and paired.csv;
+# with `mpi` as second argument, 2 MPI ranks write the same files as one process.
+# Usage: bench_cli_test.sh <vertiport binary> [mpi <mpirun>]   (from the repository root)
+set -uo pipefail
+bin="$(realpath "$1")"
+mode="${2:-}"
+mpirun="${3:-mpirun}"
+cd "$(dirname "$0")/../../.."
+root="$PWD"
+work="$(mktemp -d "${TMPDIR:-/tmp}/vp_bench_test.XXXXXX")"
+trap 'rm -rf "$work"' EXIT
+failures=0
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+
+mkdir -p "$work/suites"
+cat >"$work/suites/small.yaml" <<YAML
+scenario: $root/data/scenarios/paper.yaml
+episodes: 12
+sweep_episodes: 7
+block_episodes: 5
+seed: 3
+controllers:
+  - {controller: straight, sweeps: false}
+  - {controller: potential}
+  - {controller: potential, safety: "ipopt,braking_decel=0.5"}
+sweeps:
+  uav.count: [4, 8]
+  nce.count: [0, 16]
+  link.latency_ms: [0, 100]
+points:
+  - {uav.count: 8, nce.count: 16, link.latency_ms: 100}
+YAML
+
+# Strips the timing columns (by header name) of cells.csv and the timing fields of cells.json.
+strip() {
+  /usr/bin/python3 - "$1" <<'PY'
+import csv, json, sys
+d = sys.argv[1]
+rows = list(csv.reader(open(d + "/cells.csv", newline="")))
+keep = [i for i, name in enumerate(rows[0]) if name not in ("wall_time_s", "env_steps_per_s")]
+w = csv.writer(sys.stdout, lineterminator="\n")
+for r in rows:
+    w.writerow([r[i] for i in keep])
+j = json.load(open(d + "/cells.json"))
+for c in j["cells"]:
+    for k in j["timing_fields"]:
+        c.pop(k, None)
+print(json.dumps(j, sort_keys=True))
+PY
+}
+
+if [ "$mode" = "mpi" ]; then
+  extra=(--oversubscribe)
+  [ "$(id -u)" -eq 0 ] && extra+=(--allow-run-as-root)
+  "$bin" bench --suite "$work/suites/small.yaml" --out "$work/one" --quiet >/dev/null 2>"$work/err1" ||
+    fail "one process: $(cat "$work/err1")"
+  "$mpirun" "${extra[@]}" -np 2 "$bin" bench --suite "$work/suites/small.yaml" --out "$work/two" --quiet \
+    >"$work/out2" 2>"$work/err2" || fail "2 ranks: $(cat "$work/err2")"
+  grep -q '2 ranks' "$work/out2" || fail "2 ranks did not run as 2 ranks: $(cat "$work/out2")"
+  cmp -s <(strip "$work/one") <(strip "$work/two") || fail "2 ranks differ from one process (cells)"
+  cmp -s "$work/one/paired.csv" "$work/two/paired.csv" || fail "2 ranks differ from one process (paired.csv)"
+  [ "$(wc -l <"$work/two/cells.csv")" -eq 18 ] || fail "cells.csv has $(wc -l <"$work/two/cells.csv") lines, want 18"
+  [ "$failures" -eq 0 ] && echo "bench over 2 MPI ranks: cells.csv, cells.json, paired.csv equal to one process"
+  exit $((failures > 0))
+fi
+
+# expect_bad NEEDLE SUITE-BODY: exit 2, exactly one "error: " line containing NEEDLE, no --out.
+expect_bad() {
+  local needle="$1" body="$2"
+  printf '%s' "$body" >"$work/suites/bad.yaml"
+  "$bin" bench --suite "$work/suites/bad.yaml" --out "$work/bad_out" --quiet >/dev/null 2>"$work/err"
+  local code=$?
+  [ "$code" -eq 2 ] || { fail "exit $code (want 2) for '$needle': $(cat "$work/err")"; return; }
+  [ "$(wc -l <"$work/err")" -eq 1 ] && grep -q '^error: ' "$work/err" || { fail "not one error line: $(cat "$work/err")"; return; }
+  grep -qF -- "$needle" "$work/err" || fail "message lacks '$needle': $(cat "$work/err")"
+  [ ! -e "$work/bad_out" ] || fail "left $work/bad_out for '$needle'"
+  ls "$work" | grep -q 'tmp\.' && fail "left a staging directory for '$needle'"
+}
+scen="scenario: $root/data/scenarios/paper.yaml"
+expect_bad "bad.yaml: controllers[0].controller: unknown controller 'warp'" "$scen
+controllers:
+  - {controller: warp}
+"
+expect_bad "bad.yaml: sweeps.uav.count[0]: value 0 must be in [1, 1000]" "$scen
+controllers:
+  - {controller: potential}
+sweeps:
+  uav.count: [0]
+"
+expect_bad "bad.yaml: scenario" "scenario: missing.yaml
+controllers:
+  - {controller: potential}
+"
+expect_bad "bad.yaml: controllers[0]: " "$scen
+controllers:
+  - {controller: potential, safety: \"ipopt,braking=3\"}
+"
+expect_bad "bad.yaml: controllers[0]: " "$scen
+controllers:
+  - {controller: \"ompl:NOPE\"}
+"
+mkdir -p "$work/taken" && touch "$work/taken/file"
+"$bin" bench --suite "$work/suites/small.yaml" --out "$work/taken" --quiet >/dev/null 2>"$work/err"
+[ $? -eq 2 ] && [ -e "$work/taken/file" ] || fail "a non-empty --out was not refused: $(cat "$work/err")"
+
+# Determinism: two runs, the same numbers.
+"$bin" bench --suite "$work/suites/small.yaml" --out "$work/a" >"$work/outa" 2>"$work/erra" || fail "run a: $(cat "$work/erra")"
+"$bin" bench --suite "$work/suites/small.yaml" --out "$work/b" --quiet >/dev/null 2>&1 || fail "run b"
+grep -q 'bench: .*cells, .*episodes/s' "$work/erra" || fail "no progress line on stderr: $(cat "$work/erra")"
+cmp -s <(strip "$work/a") <(strip "$work/b") || fail "two runs differ (cells)"
+cmp -s "$work/a/paired.csv" "$work/b/paired.csv" || fail "two runs differ (paired.csv)"
+# 3 base cells + 2 controllers x 7 variants, and a header.
+[ "$(wc -l <"$work/a/cells.csv")" -eq 18 ] || fail "cells.csv has $(wc -l <"$work/a/cells.csv") lines, want 18"
+head -1 "$work/a/cells.csv" | grep -q '^controller,safety,axis,value,episodes,seed,missions,success_rate,collision_rate,timeout_rate,' ||
+  fail "cells.csv header: $(head -1 "$work/a/cells.csv")"
+# --force replaces a whole directory; --episodes overrides both episode counts.
+"$bin" bench --suite "$work/suites/small.yaml" --out "$work/a" --force --episodes 2 --quiet >/dev/null 2>&1 || fail "--force"
+/usr/bin/python3 -c 'import csv, sys; sys.exit(any(r["episodes"] != "2" for r in csv.DictReader(open(sys.argv[1]))))' \
+  "$work/a/cells.csv" || fail "--episodes 2 not applied"
+[ "$failures" -eq 0 ] && echo "bench: bad suites, determinism, --force, --episodes: all held"
+exit $((failures > 0))

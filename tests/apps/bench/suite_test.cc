@@ -1,0 +1,142 @@
+#include "apps/bench/suite.h"
+
+#include "apps/bench/scenario_axes.h"
+#include "core/base/config_reader.h"
+#include "planners/controller_factory.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+namespace vp::bench {
+namespace {
+
+const core::ControllerRegistry& Registry() {
+  static const core::ControllerRegistry r = [] {
+    core::ControllerRegistry reg;
+    planners::AddClassicalControllers(&reg);
+    return reg;
+  }();
+  return r;
+}
+
+class SuiteTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("vp_suite_test_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::create_directories(dir_ / "suites");
+    std::filesystem::create_directories(dir_ / "scenarios");
+    // A scenario beside the suite's folder, found through a relative path.
+    std::ofstream(dir_ / "scenarios" / "base.yaml")
+        << "name: base\nvertiport: " << VP_SOURCE_DIR << "/data/vertiport.yaml\nuav: {count: 6}\n"
+        << "nce: {count: 4}\n";
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  std::string Write(const std::string& body) {
+    const std::string path = (dir_ / "suites" / "s.yaml").string();
+    std::ofstream(path) << "scenario: ../scenarios/base.yaml\n" << body;
+    return path;
+  }
+  // LoadSuite must throw ConfigError "<file>: <field>: <what>" matching `pattern`.
+  void ExpectError(const std::string& body, const std::string& pattern) {
+    const std::string path = Write(body);
+    try {
+      LoadSuite(path, Registry());
+      ADD_FAILURE() << "no error for:\n" << body;
+    } catch (const io::ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(what.rfind(path + ": ", 0), 0u) << what;
+      EXPECT_TRUE(std::regex_search(what, std::regex(pattern))) << what << "\n  wanted: " << pattern;
+      EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+    }
+  }
+
+  std::filesystem::path dir_;
+};
+
+constexpr const char* kControllers = "controllers:\n  - {controller: potential}\n";
+
+TEST_F(SuiteTest, ReadsCellsInOrderWithPathsRelativeToTheSuite) {
+  const Suite s = LoadSuite(Write(std::string("episodes: 30\nsweep_episodes: 5\nseed: 9\n") +
+                                  "controllers:\n  - {controller: straight, sweeps: false}\n"
+                                  "  - {controller: potential, safety: \"ipopt,braking_decel=0.5\"}\n"
+                                  "sweeps:\n  uav.count: [4, 8]\n  link.latency_ms: [0, 12.5]\n"
+                                  "points:\n  - {uav.count: 8, nce.count: 16}\n"),
+                            Registry());
+  EXPECT_EQ(s.scenario, (dir_ / "scenarios" / "base.yaml").lexically_normal().string());
+  EXPECT_EQ(s.seed, 9u);
+  ASSERT_EQ(s.controllers.size(), 2u);
+  EXPECT_FALSE(s.controllers[0].sweeps);
+  EXPECT_EQ(s.controllers[1].safety, "ipopt,braking_decel=0.5");
+  ASSERT_EQ(s.variants.size(), 6u);
+  EXPECT_EQ(s.variants[0].axis, "base");
+  EXPECT_EQ(s.variants[0].episodes, 30);
+  EXPECT_TRUE(s.variants[0].all_controllers);
+  EXPECT_EQ(s.variants[1].axis, "uav.count");
+  EXPECT_EQ(s.variants[1].value, "4");
+  EXPECT_EQ(s.variants[1].config.num_uavs, 4);
+  EXPECT_EQ(s.variants[1].config.num_nces, 4);  // the other axes stay at the base
+  EXPECT_EQ(s.variants[1].episodes, 5);
+  EXPECT_EQ(s.variants[4].value, "12.5");
+  EXPECT_DOUBLE_EQ(s.variants[4].config.link.latency_ms, 12.5);
+  EXPECT_EQ(s.variants[4].config.num_uavs, 6);
+  EXPECT_EQ(s.variants[5].axis, "uav.count&nce.count");
+  EXPECT_EQ(s.variants[5].value, "8&16");
+  EXPECT_EQ(s.variants[5].config.num_nces, 16);
+  const Suite o = LoadSuite(Write(std::string("episodes: 30\n") + kControllers), Registry(), 3);
+  EXPECT_EQ(o.variants[0].episodes, 3);
+}
+
+TEST_F(SuiteTest, FileArgumentsOfControllersAreResolvedAgainstTheSuite) {
+  core::ControllerRegistry r;
+  r.Add({"policy:", "policy:<policy file>", "test", nullptr});
+  r.Add({"ompl:", "ompl:<SST>", "test", nullptr});
+  const std::string path =
+      Write("controllers:\n  - {controller: \"policy:../p/x.pt\"}\n  - {controller: \"ompl:SST\"}\n");
+  const Suite s = LoadSuite(path, r);
+  EXPECT_EQ(s.controllers[0].controller, "policy:../p/x.pt");
+  EXPECT_EQ(s.controllers[0].controller_resolved, "policy:" + (dir_ / "p" / "x.pt").lexically_normal().string());
+  EXPECT_EQ(s.controllers[1].controller_resolved, "ompl:SST");
+}
+
+TEST_F(SuiteTest, BadSuitesNameFileAndField) {
+  ExpectError("episodes: 5\n", "controllers: is required");
+  ExpectError("controllers: []\n", "controllers: must be a non-empty list");
+  ExpectError("controllers:\n  - {controller: warp}\n", "controllers\\[0\\]\\.controller: unknown controller 'warp'");
+  ExpectError("controllers:\n  - {controller: potential, safty: none}\n", "controllers\\[0\\]\\.safty");
+  ExpectError("controllers:\n  - {controller: potential}\n  - {controller: potential}\n", "listed twice");
+  ExpectError(std::string(kControllers) + "episodes: 0\n", "episodes: .*0");
+  ExpectError(std::string(kControllers) + "sweeps:\n  uav.speed: [1]\n", "sweeps.uav.speed: unknown axis \\(known: uav.count");
+  ExpectError(std::string(kControllers) + "sweeps:\n  uav.count: []\n", "sweeps.uav.count: must be a non-empty list");
+  ExpectError(std::string(kControllers) + "sweeps:\n  uav.count: [4, 0]\n", "sweeps.uav.count\\[1\\]: value 0 must be in \\[1, 1000\\]");
+  ExpectError(std::string(kControllers) + "sweeps:\n  uav.count: [4.5]\n", "sweeps.uav.count\\[0\\]: value 4.5 must be an integer");
+  ExpectError(std::string(kControllers) + "sweeps:\n  nce.count: [2, 2]\n", "sweeps.nce.count\\[1\\]: value listed twice");
+  ExpectError(std::string(kControllers) + "sweeps:\n  link.loss: [0.5, 1]\n", "sweeps.link.loss\\[1\\]: value 1 must be in \\[0, 1\\)");
+  ExpectError(std::string(kControllers) + "sweeps:\n  link.latency_ms: [-1]\n", "sweeps.link.latency_ms\\[0\\]: value -1");
+  ExpectError(std::string(kControllers) + "sweeps:\n  nce.speed: [fast]\n", "sweeps.nce.speed\\[0\\]: value 'fast' is not a number");
+  // More UAVs than pads: the scenario model's own check, said against the suite's field.
+  ExpectError(std::string(kControllers) + "sweeps:\n  uav.count: [4, 40]\n", "sweeps.uav.count\\[1\\]: .*uav.count: value 40 exceeds");
+  ExpectError(std::string(kControllers) + "points:\n  - {uav.count: 8, link.loss: 2}\n", "points\\[0\\].link.loss: value 2");
+  ExpectError(std::string(kControllers) + "sweep:\n  uav.count: [4]\n", "sweep: ");
+  ExpectError("controllers:\n  - {controller: potential, sweeps: false}\nsweeps:\n  uav.count: [4]\n",
+              "controllers: no controller has sweeps: true");
+}
+
+TEST_F(SuiteTest, AxisTableCoversTheIssueAxes) {
+  for (const char* name : {"uav.count", "nce.count", "nce.speed", "link.latency_ms", "link.jitter_ms", "link.loss"}) {
+    const ScenarioAxis* axis = FindScenarioAxis(name);
+    ASSERT_NE(axis, nullptr) << name;
+    core::ScenarioConfig c;
+    ApplyScenarioAxis(*axis, axis->integer ? 3 : 0.25, "x", &c);
+    EXPECT_DOUBLE_EQ(axis->get(c), axis->integer ? 3 : 0.25) << name;
+  }
+  EXPECT_EQ(FindScenarioAxis("uav.radius"), nullptr);
+}
+
+}  // namespace
+}  // namespace vp::bench
