@@ -91,7 +91,7 @@ int Bench(const BenchArgs& args) {
   bench::WritePairedCsv(*suite, cells, options.bootstrap_replicates, staging + "/paired.csv");
   out_dir->Commit();
   std::int64_t episodes = 0;
-  for (const bench::Cell& c : cells) episodes += suite->variants[c.variant].episodes;
+  for (const bench::Cell& c : cells) episodes += c.episodes;
   std::cout << "bench: " << cells.size() << " cells, " << episodes << " episodes, seed " << suite->seed
             << (ranks.size() > 1 ? ", " + std::to_string(ranks.size()) + " ranks" : std::string()) << "\n"
             << "wrote " << args.out << "/cells.csv, " << args.out << "/cells.json, " << args.out

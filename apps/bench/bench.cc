@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <map>
@@ -29,7 +30,7 @@ struct Unit {
 std::vector<Unit> PlanUnits(const Suite& suite, const std::vector<Cell>& cells) {
   std::vector<Unit> units;
   for (std::size_t i = 0; i < cells.size(); ++i) {
-    const std::int64_t n = suite.variants[cells[i].variant].episodes;
+    const std::int64_t n = cells[i].episodes;
     for (std::int64_t first = 0; first < n; first += suite.block_episodes) {
       units.push_back({static_cast<int>(i), first, std::min(suite.block_episodes, n - first)});
     }
@@ -150,6 +151,8 @@ std::vector<Cell> PlanCells(const Suite& suite) {
       Cell cell;
       cell.variant = static_cast<int>(v);
       cell.controller = static_cast<int>(c);
+      const std::int64_t own = suite.controllers[c].sweep_episodes;
+      cell.episodes = !suite.variants[v].all_controllers && own > 0 ? own : suite.variants[v].episodes;
       cells.push_back(std::move(cell));
     }
   }
@@ -248,7 +251,7 @@ void WriteCellsCsv(const Suite& suite, const std::vector<Cell>& cells, const std
     const core::Interval to = core::WilsonInterval(s.timeouts, n);
     const core::DistributionStats& a = s.arrival_time_s;
     out << CsvField(c.controller) << ',' << CsvField(c.safety) << ',' << CsvField(v.axis) << ','
-        << CsvField(v.value) << ',' << v.episodes << ',' << suite.seed << ',' << n;
+        << CsvField(v.value) << ',' << cell.episodes << ',' << suite.seed << ',' << n;
     out << io::Format(",%.6f,%.6f,%.6f,%.6f,%.6f,%.6f", rate(s.successes), rate(s.collisions),
                       rate(s.timeouts), rate(s.uav_uav), rate(s.uav_structure), rate(s.uav_nce));
     out << io::Format(",%.6f,%.6f,%.6f,%.6f,%.6f,%.6f", ok.lo, ok.hi, col.lo, col.hi, to.lo, to.hi);
@@ -291,7 +294,7 @@ void WriteCellsJson(const Suite& suite, const std::vector<Cell>& cells, const st
     e["safety"] = c.safety;
     e["axis"] = v.axis;
     e["value"] = v.value;
-    e["episodes"] = v.episodes;
+    e["episodes"] = cell.episodes;
     e["seed"] = suite.seed;
     e["scenario"] = {{"uav_count", v.config.num_uavs},
                      {"nce_count", v.config.num_nces},
@@ -333,19 +336,22 @@ void WritePairedCsv(const Suite& suite, const std::vector<Cell>& cells, int repl
     std::uint64_t pair = 0;
     for (std::size_t i = 0; i < group.size(); ++i) {
       for (std::size_t k = i + 1; k < group.size(); ++k, ++pair) {
+        // The episodes both flew: [0, min) of the same seed (missions are in episode order).
+        const std::int64_t common = std::min(group[i]->episodes, group[k]->episodes);
         const auto& ma = group[i]->run.missions;
         const auto& mb = group[k]->run.missions;
-        if (ma.size() != mb.size()) throw std::logic_error("bench: paired cells differ in missions");
         std::vector<bool> a, b;
         std::vector<std::int64_t> episode;
-        for (std::size_t m = 0; m < ma.size(); ++m) {
-          if (ma[m].episode != mb[m].episode || ma[m].uav != mb[m].uav) {
+        for (std::size_t m = 0; m < ma.size() && ma[m].episode < common; ++m) {
+          if (m >= mb.size() || ma[m].episode != mb[m].episode || ma[m].uav != mb[m].uav) {
             throw std::logic_error("bench: paired cells differ in missions");
           }
           a.push_back(ma[m].outcome == core::UavStatus::kSuccess);
           b.push_back(mb[m].outcome == core::UavStatus::kSuccess);
           episode.push_back(ma[m].episode);
         }
+        const auto b_common = std::count_if(mb.begin(), mb.end(), [&](const core::MissionRecord& m) { return m.episode < common; });
+        if (b_common != static_cast<std::ptrdiff_t>(a.size())) throw std::logic_error("bench: paired cells differ in missions");
         const PairedComparison r =
             ComparePaired(a, b, episode, replicates, core::DeriveSeed(suite.seed, v, pair));
         const SuiteController& ca = suite.controllers[group[i]->controller];

@@ -32,6 +32,7 @@ struct SafetyCounts {
 struct Cell {
   int variant = 0;     ///< index into Suite::variants
   int controller = 0;  ///< index into Suite::controllers
+  std::int64_t episodes = 0;  ///< episodes [0, episodes) of the suite's seed
   core::RunResult run;  ///< missions of all blocks, in episode order
   bool has_safety = false;
   SafetyCounts safety;

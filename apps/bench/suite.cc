@@ -74,7 +74,6 @@ Suite LoadSuite(const std::string& path, const core::ControllerRegistry& registr
   s.sweep_episodes = top.Has("sweep_episodes") ? ReadCount(&top, "sweep_episodes", s.episodes) : s.episodes;
   s.block_episodes = ReadCount(&top, "block_episodes", s.block_episodes);
   top.Read("seed", &s.seed);
-  if (episodes_override > 0) s.episodes = s.sweep_episodes = episodes_override;
 
   if (!top.Has("controllers")) top.Fail("controllers", "is required but missing");
   const YAML::Node list = top.Node("controllers");
@@ -88,6 +87,7 @@ Suite LoadSuite(const std::string& path, const core::ControllerRegistry& registr
     r.Require("controller", &c.controller);
     r.Read("safety", &c.safety);
     r.Read("sweeps", &c.sweeps);
+    if (r.Has("sweep_episodes")) c.sweep_episodes = ReadCount(&r, "sweep_episodes", 1);
     r.Finish();
     const core::ControllerSpec* spec = registry.Find(c.controller);
     if (!spec) {
@@ -99,6 +99,10 @@ Suite LoadSuite(const std::string& path, const core::ControllerRegistry& registr
       r.Fail("controller", "'" + c.controller + "' with safety '" + c.safety + "' is listed twice");
     }
     s.controllers.push_back(std::move(c));
+  }
+  if (episodes_override > 0) {
+    s.episodes = s.sweep_episodes = episodes_override;
+    for (SuiteController& c : s.controllers) c.sweep_episodes = 0;
   }
 
   // The base scenario, read by the scenario reader itself; its errors name both files.

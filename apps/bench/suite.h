@@ -11,6 +11,7 @@
 /// controllers:
 ///   - {controller: potential, safety: none}
 ///   - {controller: "dream:../policies/dream.pt", safety: "ipopt,braking_decel=0.5", sweeps: true}
+///   - {controller: "ompl:SST", sweep_episodes: 10}
 /// sweeps:
 ///   uav.count: [4, 5, 6, 7, 8]
 /// points:                # axes set together, flown by the sweep controllers
@@ -33,6 +34,9 @@ struct SuiteController {
   std::string controller_resolved;  ///< with a file argument resolved against the suite file
   std::string safety_resolved;      ///< a safety YAML file resolved the same way
   bool sweeps = true;               ///< also flies the sweep cells and points
+  /// Episodes of this controller's sweep cells when > 0 (an expensive planner may fly fewer);
+  /// pairs with it are then compared on the episodes both flew.
+  std::int64_t sweep_episodes = 0;
 };
 
 /// One scenario variant: the base, one value of one axis, or a point of several axes.

@@ -64,7 +64,7 @@ constexpr const char* kControllers = "controllers:\n  - {controller: potential}\
 TEST_F(SuiteTest, ReadsCellsInOrderWithPathsRelativeToTheSuite) {
   const Suite s = LoadSuite(Write(std::string("episodes: 30\nsweep_episodes: 5\nseed: 9\n") +
                                   "controllers:\n  - {controller: straight, sweeps: false}\n"
-                                  "  - {controller: potential, safety: \"ipopt,braking_decel=0.5\"}\n"
+                                  "  - {controller: potential, safety: \"ipopt,braking_decel=0.5\", sweep_episodes: 2}\n"
                                   "sweeps:\n  uav.count: [4, 8]\n  link.latency_ms: [0, 12.5]\n"
                                   "points:\n  - {uav.count: 8, nce.count: 16}\n"),
                             Registry());
@@ -73,6 +73,7 @@ TEST_F(SuiteTest, ReadsCellsInOrderWithPathsRelativeToTheSuite) {
   ASSERT_EQ(s.controllers.size(), 2u);
   EXPECT_FALSE(s.controllers[0].sweeps);
   EXPECT_EQ(s.controllers[1].safety, "ipopt,braking_decel=0.5");
+  EXPECT_EQ(s.controllers[1].sweep_episodes, 2);
   ASSERT_EQ(s.variants.size(), 6u);
   EXPECT_EQ(s.variants[0].axis, "base");
   EXPECT_EQ(s.variants[0].episodes, 30);
@@ -90,6 +91,7 @@ TEST_F(SuiteTest, ReadsCellsInOrderWithPathsRelativeToTheSuite) {
   EXPECT_EQ(s.variants[5].config.num_nces, 16);
   const Suite o = LoadSuite(Write(std::string("episodes: 30\n") + kControllers), Registry(), 3);
   EXPECT_EQ(o.variants[0].episodes, 3);
+  ExpectError("controllers:\n  - {controller: potential, sweep_episodes: 0}\n", "controllers\\[0\\]\\.sweep_episodes");
 }
 
 TEST_F(SuiteTest, FileArgumentsOfControllersAreResolvedAgainstTheSuite) {
