@@ -76,8 +76,9 @@ int Bench(const BenchArgs& args) {
   bench::BenchOptions options;
   options.progress = !args.quiet;
   std::vector<bench::Cell> cells;
+  std::vector<std::size_t> units_per_rank;
   try {
-    cells = bench::RunBench(*suite, MakeSuiteController, ranks, options);
+    cells = bench::RunBench(*suite, MakeSuiteController, ranks, options, &units_per_rank);
   } catch (const std::exception& e) {
     if (ranks.size() == 1) throw;
     std::cerr << "error: vertiport bench: rank " << ranks.rank() << ": " << OneLine(e.what()) << "\n";
@@ -92,8 +93,12 @@ int Bench(const BenchArgs& args) {
   out_dir->Commit();
   std::int64_t episodes = 0;
   for (const bench::Cell& c : cells) episodes += c.episodes;
+  std::string split;
+  for (const std::size_t n : units_per_rank) split += (split.empty() ? "" : ", ") + std::to_string(n);
   std::cout << "bench: " << cells.size() << " cells, " << episodes << " episodes, seed " << suite->seed
-            << (ranks.size() > 1 ? ", " + std::to_string(ranks.size()) + " ranks" : std::string()) << "\n"
+            << (ranks.size() > 1 ? ", " + std::to_string(ranks.size()) + " ranks (blocks run: " + split + ")"
+                                 : std::string())
+            << "\n"
             << "wrote " << args.out << "/cells.csv, " << args.out << "/cells.json, " << args.out
             << "/paired.csv\n";
   return 0;

@@ -38,28 +38,35 @@ std::vector<Unit> PlanUnits(const Suite& suite, const std::vector<Cell>& cells) 
   return units;
 }
 
+// "bench: 12/145 cells, 340/5220 episodes, 45.2 episodes/s, 2m10s left". With several ranks,
+// rank 0 counts what all ranks have started (the queue hands out blocks in order).
 class ProgressLine {
  public:
-  ProgressLine(bool enabled, const Ranks& ranks, std::int64_t cells, std::int64_t episodes)
-      : enabled_(enabled), tty_(::isatty(STDERR_FILENO)), ranks_(ranks), cells_(cells),
-        episodes_(episodes), start_(Clock::now()), last_(start_) {}
+  ProgressLine(bool enabled, const Ranks& ranks, const std::vector<Unit>& units)
+      : enabled_(enabled), tty_(::isatty(STDERR_FILENO)), ranks_(ranks), units_(units),
+        start_(Clock::now()), last_(start_) {
+    for (const Unit& u : units) total_episodes_ += u.episodes;
+    total_cells_ = units.empty() ? 0 : units.back().cell + 1;
+  }
 
-  void Update(std::int64_t cells_done, std::int64_t episodes_done) {
+  /// `done` units [0, done) have been started or finished (all of them when one process).
+  void Update(std::size_t done) {
     if (!enabled_) return;
     const auto now = Clock::now();
-    const bool last = episodes_done == episodes_;
+    const bool last = done == units_.size();
     // On a terminal the line redraws in place; in a log, one line every 30 s and the last.
     if (!tty_ && !last && std::chrono::duration<double>(now - last_).count() < 30.0) return;
     last_ = now;
+    std::int64_t episodes = 0;
+    for (std::size_t u = 0; u < done; ++u) episodes += units_[u].episodes;
+    const int cells = done == 0 ? 0 : done == units_.size() ? total_cells_ : units_[done].cell;
     const double s = std::chrono::duration<double>(now - start_).count();
-    const double rate = s > 0 ? episodes_done / s : 0.0;
-    const double left = rate > 0 ? (episodes_ - episodes_done) / rate : 0.0;
-    const std::string share =
-        ranks_.size() > 1 ? io::Format(" (rank 0 of %d: its share)", ranks_.size()) : std::string();
-    std::fprintf(stderr, "%sbench: %lld/%lld cells, %lld/%lld episodes, %.1f episodes/s, %dm%02ds left%s%s",
-                 tty_ ? "\r" : "", (long long)cells_done, (long long)cells_, (long long)episodes_done,
-                 (long long)episodes_, rate, int(left) / 60, int(left) % 60, share.c_str(),
-                 tty_ && !last ? "" : "\n");
+    const double rate = s > 0 ? episodes / s : 0.0;
+    const double left = rate > 0 ? (total_episodes_ - episodes) / rate : 0.0;
+    const std::string how = ranks_.size() > 1 ? io::Format(" (started, %d ranks)", ranks_.size()) : std::string();
+    std::fprintf(stderr, "%sbench: %d/%d cells, %lld/%lld episodes%s, %.1f episodes/s, %dm%02ds left%s",
+                 tty_ ? "\r" : "", cells, total_cells_, (long long)episodes, (long long)total_episodes_,
+                 how.c_str(), rate, int(left) / 60, int(left) % 60, tty_ && !last ? "" : "\n");
     std::fflush(stderr);
   }
 
@@ -67,7 +74,9 @@ class ProgressLine {
   using Clock = std::chrono::steady_clock;
   bool enabled_, tty_;
   const Ranks& ranks_;
-  std::int64_t cells_, episodes_;
+  const std::vector<Unit>& units_;
+  std::int64_t total_episodes_ = 0;
+  int total_cells_ = 0;
   Clock::time_point start_, last_;
 };
 
@@ -159,8 +168,8 @@ std::vector<Cell> PlanCells(const Suite& suite) {
   return cells;
 }
 
-std::vector<Cell> RunBench(const Suite& suite, const ControllerFactory& factory, const Ranks& ranks,
-                           const BenchOptions& options) {
+std::vector<Cell> RunBench(const Suite& suite, const ControllerFactory& factory, Ranks& ranks,
+                           const BenchOptions& options, std::vector<std::size_t>* units_per_rank) {
   std::vector<Cell> cells = PlanCells(suite);
   const std::vector<Unit> units = PlanUnits(suite, cells);
   const geometry::VertiportStructure structure =
@@ -172,21 +181,15 @@ std::vector<Cell> RunBench(const Suite& suite, const ControllerFactory& factory,
     return it->second;
   };
 
-  // Units go round-robin over the ranks: consecutive blocks of a cell land on different ranks,
-  // so every rank gets a share of the expensive cells.
-  std::int64_t my_episodes = 0, my_cells = 0;
-  std::vector<int> my_units_left(cells.size(), 0);
-  for (std::size_t u = 0; u < units.size(); ++u) {
-    if (static_cast<int>(u % ranks.size()) != ranks.rank()) continue;
-    my_episodes += units[u].episodes;
-    if (my_units_left[units[u].cell]++ == 0) ++my_cells;
-  }
-  ProgressLine progress(options.progress && ranks.root(), ranks, my_cells, my_episodes);
-  progress.Update(0, 0);
+  // Blocks go to whichever rank asks next (a shared counter), so a rank that drew cheap blocks
+  // takes more of them; each block is independent, so who ran it does not change a number.
+  ProgressLine progress(options.progress && ranks.root(), ranks, units);
+  progress.Update(0);
   nlohmann::json mine = nlohmann::json::array();
-  std::int64_t episodes_done = 0, cells_done = 0;
-  for (std::size_t u = 0; u < units.size(); ++u) {
-    if (static_cast<int>(u % ranks.size()) != ranks.rank()) continue;
+  ranks.StartQueue(static_cast<long long>(units.size()));
+  long long claimed = 0;
+  for (long long u = ranks.NextItem(&claimed); u >= 0; u = ranks.NextItem(&claimed)) {
+    progress.Update(static_cast<std::size_t>(claimed));
     const Unit& unit = units[u];
     const Cell& cell = cells[unit.cell];
     const core::Model& model = model_of(cell.variant);
@@ -200,19 +203,21 @@ std::vector<Cell> RunBench(const Suite& suite, const ControllerFactory& factory,
     controller->WriteStats(&stats);
     bool has_safety = false;
     const SafetyCounts safety = ReadSafetyCounts(stats, &has_safety);
-    mine.push_back(UnitToJson(u, run, has_safety, safety));
-    episodes_done += unit.episodes;
-    if (--my_units_left[unit.cell] == 0) ++cells_done;
-    progress.Update(cells_done, episodes_done);
+    mine.push_back(UnitToJson(static_cast<std::size_t>(u), run, has_safety, safety));
   }
+  ranks.EndQueue();
+  progress.Update(units.size());
 
   const std::vector<std::string> parts = ranks.GatherToRoot(
       [&] { const std::vector<std::uint8_t> b = nlohmann::json::to_cbor(mine); return std::string(b.begin(), b.end()); }());
   if (!ranks.root()) return {};
   // Merge in unit order (a cell's blocks in episode order), whichever rank ran them.
   std::vector<nlohmann::json> by_unit(units.size());
+  if (units_per_rank) units_per_rank->clear();
   for (const std::string& part : parts) {
-    for (auto& j : nlohmann::json::from_cbor(part)) {
+    nlohmann::json list = nlohmann::json::from_cbor(part);
+    if (units_per_rank) units_per_rank->push_back(list.size());
+    for (auto& j : list) {
       const std::size_t index = j.at("unit").get<std::size_t>();
       by_unit.at(index) = std::move(j);
     }

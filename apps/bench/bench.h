@@ -46,9 +46,11 @@ struct BenchOptions {
 /// The cells in output order: per variant, its controllers in suite order.
 std::vector<Cell> PlanCells(const Suite& suite);
 
-/// Flies every cell; rank 0 returns them complete, other ranks return an empty vector.
-std::vector<Cell> RunBench(const Suite& suite, const ControllerFactory& factory, const Ranks& ranks,
-                           const BenchOptions& options);
+/// Flies every cell; rank 0 returns them complete, other ranks return an empty vector. The
+/// episode blocks go to whichever rank is free next; the numbers do not depend on which ran.
+/// `units_per_rank` (rank 0, if given): how many blocks each rank ran.
+std::vector<Cell> RunBench(const Suite& suite, const ControllerFactory& factory, Ranks& ranks,
+                           const BenchOptions& options, std::vector<std::size_t>* units_per_rank = nullptr);
 
 /// cells.csv: fixed columns, timing columns (wall_time_s, env_steps_per_s) last.
 void WriteCellsCsv(const Suite& suite, const std::vector<Cell>& cells, const std::string& path);

@@ -26,6 +26,15 @@ class Ranks {
   int MaxOverRanks(int code) const;
   /// Collective: rank 0 receives every rank's bytes in rank order; the others get nothing.
   std::vector<std::string> GatherToRoot(const std::string& mine) const;
+  /// A work queue of `count` items shared by all ranks. Collective: every rank calls
+  /// StartQueue, then NextItem until it returns -1 (each item goes to exactly one rank, to
+  /// whichever asks first: a rank with cheap items takes more of them), then EndQueue.
+  void StartQueue(long long count);
+  /// The next unclaimed item, or -1 when all are claimed; `claimed` (if given) receives how
+  /// many items were claimed before this call, over all ranks.
+  long long NextItem(long long* claimed = nullptr);
+  void EndQueue();
+
   /// Ends every rank (a rank that failed mid-run must not leave the others waiting).
   [[noreturn]] void Abort(int code) const;
 
@@ -33,6 +42,9 @@ class Ranks {
   int rank_ = 0;
   int size_ = 1;
   bool mpi_ = false;
+  long long queue_size_ = 0;
+  long long queue_next_ = 0;  // one process: the counter itself
+  void* window_ = nullptr;    // MPI: the counter lives in an RMA window on rank 0
 };
 
 /// True when the environment shows an MPI launcher (Open MPI, PMIx, PMI).

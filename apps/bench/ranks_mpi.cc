@@ -3,6 +3,7 @@
 
 #include <mpi.h>
 
+#include <algorithm>
 #include <cstdlib>
 
 namespace vp::bench {
@@ -46,6 +47,43 @@ std::vector<std::string> Ranks::GatherToRoot(const std::string& mine) const {
   std::vector<std::string> out;
   for (std::size_t i = 0; i < sizes.size(); ++i) out.push_back(all.substr(offsets[i], sizes[i]));
   return out;
+}
+
+void Ranks::StartQueue(long long count) {
+  queue_size_ = count;
+  queue_next_ = 0;
+  if (!mpi_) return;
+  // One long long on rank 0, incremented with MPI_Fetch_and_op (atomic, no target action).
+  auto* win = new MPI_Win;
+  long long* base = nullptr;
+  MPI_Win_allocate(root() ? sizeof(long long) : 0, sizeof(long long), MPI_INFO_NULL, MPI_COMM_WORLD, &base, win);
+  if (root()) *base = 0;
+  MPI_Barrier(MPI_COMM_WORLD);
+  MPI_Win_lock_all(0, *win);
+  window_ = win;
+}
+
+long long Ranks::NextItem(long long* claimed) {
+  long long item = queue_next_;
+  if (mpi_) {
+    const long long one = 1;
+    MPI_Win& win = *static_cast<MPI_Win*>(window_);
+    MPI_Fetch_and_op(&one, &item, MPI_LONG_LONG, 0, 0, MPI_SUM, win);
+    MPI_Win_flush(0, win);
+  } else {
+    ++queue_next_;
+  }
+  if (claimed) *claimed = std::min(item, queue_size_);
+  return item < queue_size_ ? item : -1;
+}
+
+void Ranks::EndQueue() {
+  if (!mpi_ || !window_) return;
+  auto* win = static_cast<MPI_Win*>(window_);
+  MPI_Win_unlock_all(*win);
+  MPI_Win_free(win);
+  delete win;
+  window_ = nullptr;
 }
 
 void Ranks::Abort(int code) const {

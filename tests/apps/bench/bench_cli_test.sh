@@ -58,7 +58,9 @@ if [ "$mode" = "mpi" ]; then
     fail "one process: $(cat "$work/err1")"
   "$mpirun" "${extra[@]}" -np 2 "$bin" bench --suite "$work/suites/small.yaml" --out "$work/two" --quiet \
     >"$work/out2" 2>"$work/err2" || fail "2 ranks: $(cat "$work/err2")"
-  grep -q '2 ranks' "$work/out2" || fail "2 ranks did not run as 2 ranks: $(cat "$work/out2")"
+  # Both ranks ran blocks: "2 ranks (blocks run: N, M)" with N, M > 0.
+  grep -Eq '2 ranks \(blocks run: [1-9][0-9]*, [1-9][0-9]*\)' "$work/out2" ||
+    fail "2 ranks did not share the work: $(cat "$work/out2")"
   cmp -s <(strip "$work/one") <(strip "$work/two") || fail "2 ranks differ from one process (cells)"
   cmp -s "$work/one/paired.csv" "$work/two/paired.csv" || fail "2 ranks differ from one process (paired.csv)"
   [ "$(wc -l <"$work/two/cells.csv")" -eq 18 ] || fail "cells.csv has $(wc -l <"$work/two/cells.csv") lines, want 18"
