@@ -31,6 +31,9 @@ PAPER_ROWS = [  # Table II of the paper, for reference (success %, collision %, 
 ]
 
 
+PAPER_FIG7_8_UAVS = [(96.5, "DREAM + safety"), (84.6, "DREAM"), (67.0, "NNO")]  # success %
+
+
 def fail(what):
     print(f"error: {what}", file=sys.stderr)
     sys.exit(2)
@@ -130,6 +133,15 @@ def fig6(base, staging):
         vals = [100 * r[key] for r in base]
         ax.barh(list(y), vals, left=left, color=color, label=name)
         left = [a + b for a, b in zip(left, vals)]
+    # One row far above the others (straight) would flatten them all: clip it and say its value.
+    totals = sorted(left, reverse=True)
+    if len(totals) > 1 and totals[0] > 3 * totals[1] and totals[1] > 0:
+        limit = 1.6 * totals[1]
+        ax.set_xlim(0, limit)
+        for i, t in enumerate(left):
+            if t > limit:
+                ax.text(limit * 0.98, i, f"{t:.1f} % (clipped)", va="center", ha="right", fontsize=8,
+                        color="white", fontweight="bold")
     ax.set_yticks(list(y))
     ax.set_yticklabels([r["label"] for r in base], fontsize=8)
     ax.invert_yaxis()
@@ -182,6 +194,13 @@ def fig7(rows, staging):
     for ax, series, xlabel in [(axes[0], uav, "UAVs"), (axes[1], nce, "NCEs")]:
         plot_rate(ax, series)
         ax.set_xlabel(xlabel)
+        ax.set_xticks(sorted({x for pts in series.values() for x, _ in pts}))
+    if uav:
+        # The paper's Fig. 7 at 8 UAVs, for comparison.
+        for value, name in PAPER_FIG7_8_UAVS:
+            axes[0].plot([8.25], [value], marker="x", color="black", markersize=7, linestyle="none")
+            axes[0].annotate(f"paper: {name} {value}", (8.25, value), xytext=(-6, 0),
+                             textcoords="offset points", ha="right", va="center", fontsize=7)
     axes[0].set_ylabel("success % (95 % Wilson interval)")
     any_rows = next(iter((uav or nce).values()))
     axes[0].set_title("Fig. 7: success against UAV count")

@@ -24,7 +24,7 @@ seed: 3
 controllers:
   - {controller: straight, sweeps: false}
   - {controller: potential}
-  - {controller: potential, safety: "ipopt,braking_decel=0.5", sweep_episodes: 3}
+  - {controller: potential, safety: "ipopt,braking_decel=0.5,time_budget_ms=1e9", sweep_episodes: 3}   # no wall-clock budget: exact
 sweeps:
   uav.count: [4, 8]
   nce.count: [0, 16]
@@ -116,7 +116,7 @@ cmp -s "$work/a/paired.csv" "$work/b/paired.csv" || fail "two runs differ (paire
 # 3 base cells + 2 controllers x 7 variants, and a header.
 [ "$(wc -l <"$work/a/cells.csv")" -eq 18 ] || fail "cells.csv has $(wc -l <"$work/a/cells.csv") lines, want 18"
 # A controller with its own sweep_episodes is paired with the others on the episodes both flew.
-grep -q '^uav.count,4,potential,none,potential,"ipopt,braking_decel=0.5",3,12,' "$work/a/paired.csv" ||
+grep -q '^uav.count,4,potential,none,potential,"ipopt,braking_decel=0.5,time_budget_ms=1e9",3,12,' "$work/a/paired.csv" ||
   fail "pair on the common 3 episodes missing: $(grep '^uav.count,4,' "$work/a/paired.csv")"
 head -1 "$work/a/cells.csv" | grep -q '^controller,safety,axis,value,episodes,seed,missions,success_rate,collision_rate,timeout_rate,' ||
   fail "cells.csv header: $(head -1 "$work/a/cells.csv")"
