@@ -230,6 +230,8 @@ def latency(rows, staging):
     axes[1].set_title("arrival time against edge latency")
     axes[1].grid(alpha=0.3)
     axes[1].legend(fontsize=7)
+    for ax in axes:
+        ax.set_xticks(sorted({x for pts in series.values() for x, _ in pts}))
     save(fig, staging, "latency")
 
 
