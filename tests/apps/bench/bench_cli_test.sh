@@ -120,6 +120,18 @@ grep -q '^uav.count,4,potential,none,potential,"ipopt,braking_decel=0.5,time_bud
   fail "pair on the common 3 episodes missing: $(grep '^uav.count,4,' "$work/a/paired.csv")"
 head -1 "$work/a/cells.csv" | grep -q '^controller,safety,axis,value,episodes,seed,missions,success_rate,collision_rate,timeout_rate,' ||
   fail "cells.csv header: $(head -1 "$work/a/cells.csv")"
+# The figures script draws every figure from a bench directory (Debian's python3-matplotlib).
+if /usr/bin/python3 "$root/scripts/bench-figures.py" "$work/a" --learning-curves "$root/data/policies" >"$work/figs" 2>&1; then
+  for f in table2 fig5_learning_curves fig6_collision_breakdown fig7_density latency arrival_times; do
+    for ext in svg png; do [ -s "$work/a/figures/$f.$ext" ] || fail "figure $f.$ext missing"; done
+  done
+  grep -q '^| potential | none | 72 |' "$work/a/head_to_head.md" || fail "head_to_head.md lacks the potential row"
+else
+  fail "bench-figures.py: $(tail -3 "$work/figs")"
+fi
+printf 'not,a,bench\n' >"$work/junk.csv" && mkdir -p "$work/junk" && cp "$work/junk.csv" "$work/junk/cells.csv"
+/usr/bin/python3 "$root/scripts/bench-figures.py" "$work/junk" >/dev/null 2>"$work/err"
+[ $? -eq 2 ] && grep -q '^error: ' "$work/err" || fail "bench-figures.py on a bad directory: $(cat "$work/err")"
 # --force replaces a whole directory; --episodes overrides both episode counts.
 "$bin" bench --suite "$work/suites/small.yaml" --out "$work/a" --force --episodes 2 --quiet >/dev/null 2>&1 || fail "--force"
 /usr/bin/python3 -c 'import csv, sys; sys.exit(any(r["episodes"] != "2" for r in csv.DictReader(open(sys.argv[1]))))' \
