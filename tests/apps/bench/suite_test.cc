@@ -2,10 +2,12 @@
 
 #include "apps/bench/scenario_axes.h"
 #include "core/base/config_reader.h"
+#include "core/base/format.h"
 #include "planners/controller_factory.h"
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -138,6 +140,35 @@ TEST_F(SuiteTest, AxisTableCoversTheIssueAxes) {
     EXPECT_DOUBLE_EQ(axis->get(c), axis->integer ? 3 : 0.25) << name;
   }
   EXPECT_EQ(FindScenarioAxis("uav.radius"), nullptr);
+}
+
+// The axis table and the scenario reader accept and reject the same values: each probe is
+// written into a scenario file (`uav: {count: v}` for `uav.count`) and applied through the
+// table.
+TEST_F(SuiteTest, AxisTableValidatesAsTheScenarioReader) {
+  for (const ScenarioAxis& axis : ScenarioAxes()) {
+    const std::string group = axis.name.substr(0, axis.name.find('.'));
+    const std::string key = axis.name.substr(axis.name.find('.') + 1);
+    const double hi = std::isfinite(axis.hi) ? axis.hi : 1e300;
+    for (const double v : {axis.lo - 1.0, axis.lo - 1e-9, axis.lo, axis.lo + 0.5, axis.lo + 1.0,
+                           hi - 1e-3, hi, hi + 1.0, 1e7}) {
+      const std::string path = (dir_ / "probe.yaml").string();
+      std::ofstream(path) << "vertiport: x.yaml\n" << group << ": {" << key << ": " << io::Format("%.17g", v) << "}\n";
+      bool reader_ok = true, table_ok = true;
+      try {
+        core::LoadScenarioConfig(path);
+      } catch (const io::ConfigError&) {
+        reader_ok = false;
+      }
+      try {
+        core::ScenarioConfig c;
+        ApplyScenarioAxis(axis, v, "probe", &c);
+      } catch (const io::ConfigError&) {
+        table_ok = false;
+      }
+      EXPECT_EQ(reader_ok, table_ok) << axis.name << " = " << io::Format("%.17g", v);
+    }
+  }
 }
 
 }  // namespace
