@@ -116,6 +116,12 @@ int Run(const RunArgs& args) {
   j["scenario_file"] = args.scenario;
   j["seed"] = options.seed;
   j["episodes"] = args.episodes;
+  // The scenario's edge link and where the controller runs, i.e. what the link delays for it.
+  const core::LinkConfig& link = model.config().link;
+  j["link"] = {{"latency_ms", link.latency_ms},
+               {"jitter_ms", link.jitter_ms},
+               {"loss", link.loss},
+               {"placement", core::ToString(controller->placement())}};
   core::WriteSummaryJson(summary, run, &j);
   core::WriteStructureBreakdown(model, run, &j["structure_collisions_by_component"]);
   nlohmann::json stats = nlohmann::json::object();

@@ -1,8 +1,9 @@
 # vp::core: the scenario model, the 10 Hz simulator, observations, the controller interface,
-# batched environments, the episode runner, metrics and trajectory recording.
+# the edge link, batched environments, the episode runner, metrics and trajectory recording.
 add_library(vp_core
   scenario.cc
   simulator.cc
+  link.cc
   world_view.cc
   observation.cc
   vector_env.cc

@@ -6,7 +6,14 @@
 /// the full state through the model (centralised knowledge), learned ones read the observation
 /// that core/ built (decentralised, SPEC section 4). A controller that plans at the start of an
 /// episode does so in BeginEpisode().
+///
+/// Where a controller runs (placement()) decides what the scenario's edge link does to it
+/// (core/link.h). An onboard controller reads its own UAV from `state` and every other entity
+/// only through WorldView::UpdateAsSeenBy or AppendAgentObservation (what that UAV last heard);
+/// its commands apply at once. An edge controller reads the state as it is; its commands reach
+/// the UAVs through the link (the runner sends them).
 
+#include "core/link.h"
 #include "core/observation.h"
 #include "core/state.h"
 
@@ -51,6 +58,10 @@ class Controller {
   /// the whole airspace). A wrapper such as the safety layer sees no farther by default.
   /// Default: the scenario's `sensing_range`; learned policies return their own.
   virtual double SensingRange(const Model& model) const { return model.config().sensing_range; }
+
+  /// Where the controller runs (see the file comment). Default: the edge, since a controller
+  /// that reads other UAVs from `state` has the edge's knowledge. A wrapper runs where it says.
+  virtual Placement placement() const { return Placement::kEdge; }
 
   /// What the controller knows, for reports: e.g. "local sensing 1.5 m", "full state".
   virtual std::string Information(const Model& model) const { return "full state"; }

@@ -74,7 +74,7 @@ void AppendAgentObservation(const Model& model, const EpisodeState& state, int u
                             Observation* out, const ObservationOptions& options) {
   thread_local WorldView world;
   world.Reset(model);
-  world.Update(state);
+  world.UpdateAsSeenBy(state, uav);
   AppendAgentObservation(world, state, uav, out, options);
 }
 
@@ -83,9 +83,13 @@ void BuildObservation(const Model& model, const EpisodeState& state, Observation
   out->Clear();
   thread_local WorldView world;
   world.Reset(model);
-  world.Update(state);
+  // One view for all with an ideal link; otherwise each UAV's own (core/link.h).
+  const bool per_uav = state.link.enabled();
+  if (!per_uav) world.Update(state);
   for (int i = 0; i < static_cast<int>(state.uavs.size()); ++i) {
-    if (state.uavs[i].active()) AppendAgentObservation(world, state, i, out, options);
+    if (!state.uavs[i].active()) continue;
+    if (per_uav) world.UpdateAsSeenBy(state, i);
+    AppendAgentObservation(world, state, i, out, options);
   }
 }
 

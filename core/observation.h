@@ -50,6 +50,10 @@ struct Observation {
   }
 };
 
+/// The observation is an onboard view: the UAV's own state fresh, every other UAV and NCE as
+/// it last heard of them over the edge link (WorldView::UpdateAsSeenBy; with an ideal link the
+/// current state).
+
 /// Builds the observation of every active UAV of `state` into `out` (buffers are reused).
 void BuildObservation(const Model& model, const EpisodeState& state, Observation* out,
                       const ObservationOptions& options = {});
@@ -57,7 +61,8 @@ void BuildObservation(const Model& model, const EpisodeState& state, Observation
 /// Observation of one UAV appended to `out` as one more agent (for demos and tests).
 void AppendAgentObservation(const Model& model, const EpisodeState& state, int uav,
                             Observation* out, const ObservationOptions& options = {});
-/// The same from a world view already updated to `state` (active UAVs).
+/// The same from a world view already updated to `state`: UpdateAsSeenBy(state, uav) for the
+/// onboard view, Update(state) for the current one.
 void AppendAgentObservation(const WorldView& world, const EpisodeState& state, int uav,
                             Observation* out, const ObservationOptions& options = {});
 

@@ -33,6 +33,10 @@ RunResult RunEpisodes(const Model& model, Controller* controller, const RunOptio
   EpisodeState state, before;
   StepResult result;
   std::vector<Vec3> actions(model.config().num_uavs, Vec3::Zero());
+  // An edge controller's commands cross the edge link (core/link.h); an onboard one's apply
+  // at once (its delayed view of the others is in the state, core::WorldView::UpdateAsSeenBy).
+  const bool edge = controller->placement() == Placement::kEdge;
+  std::vector<Vec3> delivered;
   const auto t_start = Clock::now();
 
   for (std::int64_t k = 0; k < options.episodes; ++k) {
@@ -45,7 +49,12 @@ RunResult RunEpisodes(const Model& model, Controller* controller, const RunOptio
       controller->Act(model, state, nullptr, &actions);
       const auto t1 = Clock::now();
       if (observer) before = state;
-      Step(model, actions, &state, &result);
+      const std::vector<Vec3>* applied = &actions;
+      if (edge && state.link.enabled()) {
+        state.link.DeliverCommands(state, actions, &delivered);
+        applied = &delivered;
+      }
+      Step(model, *applied, &state, &result);
       const auto t2 = Clock::now();
       out.controller_time_s += Seconds(t1 - t0);
       out.sim_time_s += Seconds(t2 - t1);

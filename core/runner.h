@@ -31,7 +31,8 @@ class StepObserver {
  public:
   virtual ~StepObserver() = default;
   virtual void BeginEpisode(const Model& model, const EpisodeState& state) {}
-  /// `before` is the state at time t, `actions` what the controller commanded, `result` what
+  /// `before` is the state at time t, `actions` what the controller commanded (for an edge
+  /// controller over a real link: what it sent, not what reached the UAVs), `result` what
   /// was applied and what happened; `after` is the state at t + 1.
   virtual void OnStep(const Model& model, const EpisodeState& before,
                       const std::vector<Vec3>& actions, const StepResult& result,
@@ -58,7 +59,8 @@ struct RunResult {
 
 using ProgressFn = std::function<void(std::int64_t episodes_done, std::int64_t total)>;
 
-/// Runs episodes [first_episode, first_episode + episodes) of `seed`.
+/// Runs episodes [first_episode, first_episode + episodes) of `seed`. With the scenario's edge
+/// link, an edge controller's commands reach the UAVs through EdgeLink::DeliverCommands.
 RunResult RunEpisodes(const Model& model, Controller* controller, const RunOptions& options,
                       StepObserver* observer = nullptr, const ProgressFn& progress = {});
 

@@ -158,6 +158,7 @@ void ResetEpisode(const Model& model, std::uint64_t seed, std::int64_t episode,
     }
     n.waypoint = DrawWaypoint(model, &state->nce_rng);
   }
+  state->link.Reset(model, *state);
 }
 
 void Step(const Model& model, const std::vector<Vec3>& actions, EpisodeState* state,
@@ -291,6 +292,9 @@ void Step(const Model& model, const std::vector<Vec3>& actions, EpisodeState* st
   state->num_active = active;
   state->done = active == 0;
   result->done = state->done;
+
+  // 6. The edge's picture of this step goes out over the link (nothing when it is ideal).
+  if (state->link.enabled()) state->link.Broadcast(*state);
 }
 
 }  // namespace vp::core

@@ -3,6 +3,7 @@
 /// velocities, missions, outcomes, NCE waypoints and the environment's own RNG.
 
 #include "core/base/rng.h"
+#include "core/link.h"
 #include "core/scenario.h"
 
 #include <cstdint>
@@ -58,6 +59,9 @@ struct EpisodeState {
   std::vector<UavState> uavs;
   std::vector<NceState> nces;
   Rng nce_rng;                ///< NCE waypoints only, so NCE paths never depend on the UAVs
+  /// The edge link of the episode (core/link.h): what each UAV has heard of the others and the
+  /// commands in flight. Reset and broadcast by the simulator; disabled (empty) when ideal.
+  EdgeLink link;
   /// Numerical trouble, counted not thrown: actions with NaN/Inf (the UAV hovered).
   std::int64_t non_finite_actions = 0;
 };

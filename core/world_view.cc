@@ -23,34 +23,66 @@ void WorldView::Reset(const Model& model) {
   }
 }
 
-void WorldView::Update(const EpisodeState& state, const std::vector<std::uint8_t>* uav_mask) {
+Entity WorldView::MakeUav(int index, const Vec3& p, const Vec3& v) const {
   const ScenarioConfig& c = model_->config();
+  Entity e;
+  e.type = EntityType::kUav;
+  e.index = index;
+  e.p = p;
+  e.v = v;
+  e.radius = c.uav_radius;
+  e.threshold = model_->uav_uav_threshold();
+  e.contact[0] = 2.0 * c.uav_radius;
+  return e;
+}
+
+Entity WorldView::MakeNce(int index, const Vec3& p, const Vec3& v) const {
+  const ScenarioConfig& c = model_->config();
+  Entity e;
+  e.type = EntityType::kNce;
+  e.index = index;
+  e.p = p;
+  e.v = v;
+  e.radius = c.nce_radius;
+  e.threshold = model_->uav_nce_threshold();
+  e.contact[0] = c.uav_radius;
+  e.contact[1] = c.nce_radius;
+  return e;
+}
+
+void WorldView::Update(const EpisodeState& state, const std::vector<std::uint8_t>* uav_mask) {
   uavs_.clear();
   nces_.clear();
   for (int i = 0; i < static_cast<int>(state.uavs.size()); ++i) {
     const UavState& u = state.uavs[i];
     if (uav_mask ? !(*uav_mask)[i] : !u.active()) continue;
-    Entity e;
-    e.type = EntityType::kUav;
-    e.index = i;
-    e.p = u.p;
-    e.v = u.v;
-    e.radius = c.uav_radius;
-    e.threshold = model_->uav_uav_threshold();
-    e.contact[0] = 2.0 * c.uav_radius;
-    uavs_.push_back(e);
+    uavs_.push_back(MakeUav(i, u.p, u.v));
   }
   for (int k = 0; k < static_cast<int>(state.nces.size()); ++k) {
-    Entity e;
-    e.type = EntityType::kNce;
-    e.index = k;
-    e.p = state.nces[k].p;
-    e.v = state.nces[k].v;
-    e.radius = c.nce_radius;
-    e.threshold = model_->uav_nce_threshold();
-    e.contact[0] = c.uav_radius;
-    e.contact[1] = c.nce_radius;
-    nces_.push_back(e);
+    nces_.push_back(MakeNce(k, state.nces[k].p, state.nces[k].v));
+  }
+}
+
+void WorldView::UpdateAsSeenBy(const EpisodeState& state, int uav) {
+  const EdgeLink& link = state.link;
+  if (!link.enabled()) {
+    Update(state);
+    return;
+  }
+  uavs_.clear();
+  nces_.clear();
+  for (int i = 0; i < static_cast<int>(state.uavs.size()); ++i) {
+    if (i == uav) {
+      const UavState& u = state.uavs[i];
+      if (u.active()) uavs_.push_back(MakeUav(i, u.p, u.v));
+      continue;
+    }
+    const HeardEntity& h = link.heard_uav(uav, i);
+    if (h.present) uavs_.push_back(MakeUav(i, h.p, h.v));
+  }
+  for (int k = 0; k < static_cast<int>(state.nces.size()); ++k) {
+    const HeardEntity& h = link.heard_nce(uav, k);
+    nces_.push_back(MakeNce(k, h.p, h.v));
   }
 }
 

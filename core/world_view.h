@@ -51,6 +51,11 @@ class WorldView {
   /// Rebuilds the moving entities from `state`: every UAV with mask[i] != 0 (default: the
   /// active ones) and every NCE.
   void Update(const EpisodeState& state, const std::vector<std::uint8_t>* uav_mask = nullptr);
+  /// Rebuilds the moving entities as UAV `uav` knows them (an onboard controller's view, see
+  /// core/link.h): itself fresh from `state` (if active), the other UAVs that were flying and
+  /// every NCE as of the newest update it received over the edge link. With an ideal link
+  /// exactly Update(state).
+  void UpdateAsSeenBy(const EpisodeState& state, int uav);
 
   const Model& model() const { return *model_; }
   const std::vector<Entity>& uavs() const { return uavs_; }  ///< ascending UAV index
@@ -69,6 +74,9 @@ class WorldView {
   const Entity* NearestStructure(const Vec3& p, double* distance) const;
 
  private:
+  Entity MakeUav(int index, const Vec3& p, const Vec3& v) const;
+  Entity MakeNce(int index, const Vec3& p, const Vec3& v) const;
+
   const Model* model_ = nullptr;
   std::vector<Entity> uavs_, nces_, structure_;
 };

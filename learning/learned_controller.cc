@@ -21,6 +21,9 @@ class LearnedController : public core::Controller {
 
   std::string name() const override { return name_; }
   double SensingRange(const core::Model&) const override { return options_.sensing_range; }
+  /// Decentralised execution: every UAV runs the policy on its own observation, which holds the
+  /// other entities as last heard over the edge link (core::AppendAgentObservation).
+  core::Placement placement() const override { return core::Placement::kOnboard; }
   std::string Information(const core::Model&) const override {
     std::ostringstream s;
     s << "local sensing " << options_.sensing_range << " m";

@@ -40,6 +40,8 @@ class OmplController : public core::Controller {
   std::string Information(const core::Model&) const override {
     return "full state + other UAVs' plans";
   }
+  /// Plans at the edge: its commands cross the edge link.
+  core::Placement placement() const override { return core::Placement::kEdge; }
   void BeginEpisode(const core::Model& model, const core::EpisodeState& state) override;
   void Act(const core::Model& model, const core::EpisodeState& state, const core::Observation* observation,
            std::vector<core::Vec3>* actions) override;
@@ -83,7 +85,7 @@ class OmplController : public core::Controller {
   std::string name_;
   OmplConfig config_;
   KinodynamicPlanner planner_;
-  PotentialController potential_;
+  PotentialController potential_{PotentialConfig{}, core::Placement::kEdge};  ///< fallback, at the edge too
   std::vector<UavTrack> tracks_;
   std::vector<int> order_;                  ///< planning priority, highest first
   std::vector<MovingSphere> nce_predictions_;

@@ -103,10 +103,13 @@ void PotentialController::Act(const core::Model& model, const core::EpisodeState
   const core::ScenarioConfig& c = model.config();
   thread_local core::WorldView world;
   world.Reset(model);
-  world.Update(state);
+  // Onboard with a real link every UAV has its own view of the others; otherwise one for all.
+  const bool per_uav = placement_ == core::Placement::kOnboard && state.link.enabled();
+  if (!per_uav) world.Update(state);
   for (std::size_t i = 0; i < state.uavs.size(); ++i) {
     const core::UavState& u = state.uavs[i];
     if (!u.active()) continue;
+    if (per_uav) world.UpdateAsSeenBy(state, static_cast<int>(i));
     bool final_leg = true;
     const Vec3 target = CurrentTarget(model, u, &final_leg);
     Vec3 v_des = ApproachVelocity(config_.gains, u.p, target, final_leg);

@@ -29,6 +29,8 @@ class StraightController : public core::Controller {
   explicit StraightController(TrackingGains gains = {}) : gains_(gains) {}
   std::string name() const override { return "straight"; }
   std::string Information(const core::Model&) const override { return "own state only"; }
+  /// Flies each UAV on its own state: onboard (the link changes nothing for it).
+  core::Placement placement() const override { return core::Placement::kOnboard; }
   void Act(const core::Model& model, const core::EpisodeState& state,
            const core::Observation* observation, std::vector<core::Vec3>* actions) override;
 
@@ -52,10 +54,17 @@ struct PotentialConfig {
 
 /// Stateless: the command depends on the current state only, so the controller can label any
 /// state (DAgger) and needs no episode bookkeeping.
+///
+/// Decentralised: each UAV is repelled by the others as it knows them, so `potential` runs
+/// onboard (others as last heard over the edge link, WorldView::UpdateAsSeenBy). Inside an
+/// edge controller (the OMPL fallback) it runs at the edge and reads the current state.
 class PotentialController : public core::Controller {
  public:
-  explicit PotentialController(PotentialConfig config = {}) : config_(config) {}
+  explicit PotentialController(PotentialConfig config = {},
+                               core::Placement placement = core::Placement::kOnboard)
+      : config_(config), placement_(placement) {}
   std::string name() const override { return "potential"; }
+  core::Placement placement() const override { return placement_; }
   void Act(const core::Model& model, const core::EpisodeState& state,
            const core::Observation* observation, std::vector<core::Vec3>* actions) override;
 
@@ -68,6 +77,7 @@ class PotentialController : public core::Controller {
 
  private:
   PotentialConfig config_;
+  core::Placement placement_;
 };
 
 /// The approach waypoint of a pad, or none (upper pads are reached from above).

@@ -24,6 +24,9 @@ class ReplayController : public core::Controller {
   ReplayController(const std::string& path, int num_uavs);
 
   std::string name() const override { return "replay:" + path_; }
+  /// The actions were chosen by a policy that flew the environment (the Python module's
+  /// policies are onboard): they apply as given.
+  core::Placement placement() const override { return core::Placement::kOnboard; }
   /// Throws io::ConfigError if the file has no line for (state.episode, state.t): a replay
   /// that runs past its data is a wrong input, not something to hover through.
   void Act(const core::Model& model, const core::EpisodeState& state,

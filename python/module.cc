@@ -503,6 +503,8 @@ class SafetyFilterBinding {
   class Proposed : public core::Controller {
    public:
     std::string name() const override { return "python"; }
+    /// A Python policy flies the environment's observations: onboard.
+    core::Placement placement() const override { return core::Placement::kOnboard; }
     void Act(const core::Model&, const core::EpisodeState&, const core::Observation*,
              std::vector<core::Vec3>*) override {}
   };

@@ -333,7 +333,11 @@ NominalCheck BuildProblem(const core::Model& model, const core::EpisodeState& st
 
   thread_local core::WorldView world;
   world.Reset(model);
-  world.Update(state);
+  if (options.onboard_view) {
+    world.UpdateAsSeenBy(state, uav);
+  } else {
+    world.Update(state);
+  }
   // Spheres: the next centre predicted at constant velocity.
   auto sphere = [&](const core::Entity& o, core::CollisionKind kind) {
     if (!visible(o)) return;
@@ -381,7 +385,7 @@ NominalCheck BuildProblem(const core::Model& model, const core::EpisodeState& st
 }
 
 bool ActionIsSafe(const core::Model& model, const core::EpisodeState& state, int uav,
-                  const Vec3& action, double sensing_range) {
+                  const Vec3& action, double sensing_range, bool onboard_view) {
   const core::ScenarioConfig& cfg = model.config();
   const core::UavState& self = state.uavs[uav];
   if (!Finite(action)) return false;
@@ -391,7 +395,11 @@ bool ActionIsSafe(const core::Model& model, const core::EpisodeState& state, int
   const Vec3 y = core::IntegrateUav(cfg, self.p, self.v, action).p_next;
   thread_local core::WorldView world;
   world.Reset(model);
-  world.Update(state);
+  if (onboard_view) {
+    world.UpdateAsSeenBy(state, uav);
+  } else {
+    world.Update(state);
+  }
   auto sensed = [&](const core::Entity& o) {
     return sensing_range == std::numeric_limits<double>::infinity() ||
            core::WorldView::SurfaceGap(o, core::WorldView::CentreDistance(o, self.p)) <=

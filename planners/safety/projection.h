@@ -115,6 +115,9 @@ struct ProblemOptions {
   /// Entities whose surface distance from the UAV exceeds this are unknown to the layer, m
   /// (infinity: every entity of the airspace).
   double sensing_range = std::numeric_limits<double>::infinity();
+  /// true: the other UAVs and NCEs as UAV `uav` last heard of them over the edge link
+  /// (core::WorldView::UpdateAsSeenBy, what an onboard controller knows); false: as they are.
+  bool onboard_view = false;
   /// gamma of the CBF condition, (0, 1]; 1: the plain next-step constraint (projection mode).
   double cbf_gamma = 1.0;
 };
@@ -161,9 +164,10 @@ bool ProvablyInfeasiblePair(const ProjectionProblem& problem);
 /// Independent re-check of an action before it is applied: the simulator's own integrator gives
 /// the next position, every UAV, NCE and component within `sensing_range` is checked with the
 /// plain collision thresholds (no margin, strict), and |ã|, |v + dt ã| against a_max, v_max
-/// (1e-9 relative).
+/// (1e-9 relative); `onboard_view` as in ProblemOptions.
 bool ActionIsSafe(const core::Model& model, const core::EpisodeState& state, int uav,
                   const Vec3& action,
-                  double sensing_range = std::numeric_limits<double>::infinity());
+                  double sensing_range = std::numeric_limits<double>::infinity(),
+                  bool onboard_view = false);
 
 }  // namespace vp::safety

@@ -182,6 +182,8 @@ ProjectionOutcome SafetyLayer::ProjectUncounted(const core::Model& model,
   }
   ProblemOptions options = config_.problem;
   options.sensing_range = LayerSensingRange(model);
+  // No more than the wrapped controller knows: an onboard one's delayed view of the others.
+  options.onboard_view = inner_->placement() == core::Placement::kOnboard;
   const NominalCheck check = BuildProblem(model, state, uav, nominal, options, &problem_);
   if (check.safe) return out;
 
@@ -201,7 +203,7 @@ ProjectionOutcome SafetyLayer::ProjectUncounted(const core::Model& model,
   if (config_.analytic_projection) {
     Vec3 x;
     if (CertifiedProjection(problem_, config_.analytic_collision_rows, &x, &start) &&
-        ActionIsSafe(model, state, uav, x, options.sensing_range)) {
+        ActionIsSafe(model, state, uav, x, options.sensing_range, options.onboard_view)) {
       out.path = ProjectionPath::kAnalytic;
       out.action = x;
       return out;
@@ -228,7 +230,8 @@ ProjectionOutcome SafetyLayer::ProjectUncounted(const core::Model& model,
   const bool converged =
       r.outcome == SolverOutcome::kSolved || r.outcome == SolverOutcome::kAcceptable;
   if (converged && r.has_point) {
-    if (ActionIsSafe(model, state, uav, r.action, options.sensing_range)) {
+    if (ActionIsSafe(model, state, uav, r.action, options.sensing_range,
+                     options.onboard_view)) {
       out.action = r.action;
       last_solution_[uav] = r.action;
       has_last_solution_[uav] = 1;

@@ -118,6 +118,10 @@ class SafetyLayer : public core::Controller {
   SafetyLayer(std::unique_ptr<core::Controller> inner, SafetyConfig config = {});
 
   std::string name() const override { return inner_->name(); }
+  /// The layer runs at the edge server: its commands cross the edge link. It knows no more than
+  /// the controller it wraps: around an onboard controller it projects against the other
+  /// entities as that UAV last heard of them (ProblemOptions::onboard_view).
+  core::Placement placement() const override { return core::Placement::kEdge; }
   double SensingRange(const core::Model& model) const override {
     return inner_->SensingRange(model);
   }
