@@ -91,6 +91,9 @@ py::dict ConfigDict(const core::Model& model) {
   d["reward_limit"] = c.reward.limit;
   d["reward_step"] = c.reward.step;
   d["reward_progress"] = c.reward.progress;
+  d["link_latency_ms"] = c.link.latency_ms;
+  d["link_jitter_ms"] = c.link.jitter_ms;
+  d["link_loss"] = c.link.loss;
   d["num_components"] = model.num_components();
   return d;
 }
@@ -487,6 +490,7 @@ class ControllerBinding {
     return j.dump();
   }
   std::string name() const { return controller_->name(); }
+  std::string placement() const { return core::ToString(controller_->placement()); }
 
  private:
   ModelPtr model_;
@@ -739,7 +743,8 @@ PYBIND11_MODULE(_vertiport, m) {
       .def("act", &ControllerBinding::Act, py::arg("env"))
       .def("end_episode", &ControllerBinding::EndEpisode, py::arg("env"))
       .def("stats_json", &ControllerBinding::Stats)
-      .def_property_readonly("name", &ControllerBinding::name);
+      .def_property_readonly("name", &ControllerBinding::name)
+      .def_property_readonly("placement", &ControllerBinding::placement);
 
   py::class_<SafetyFilterBinding>(m, "SafetyFilter")
       .def(py::init<const Env&, const std::string&>(), py::arg("env"),

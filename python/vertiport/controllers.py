@@ -21,6 +21,10 @@ class Controller:
     def __init__(self, name, env, safety="none"):
         self._core = _vertiport.Controller(name, _core_env(env), safety)
         self.name = self._core.name
+        # "onboard" or "edge" (core/link.h). The env's observations and the controller's view
+        # follow the scenario's edge link; an edge controller's commands are returned as sent
+        # (only `vertiport run` delivers them through the link).
+        self.placement = self._core.placement
 
     def act_array(self, env):
         """(num_uavs, 3) float64 commands, m/s^2; rows of inactive UAVs are zero."""

@@ -39,14 +39,23 @@ def evaluate(policy, scenario=DEFAULT_SCENARIO, episodes=100, seed=1, safety="no
     from .controllers import SafetyFilter
 
     env = env or ParallelEnv(scenario, seed=seed, **overrides)
+    c = env.config
+    ideal_link = c["link_latency_ms"] == 0 and c["link_jitter_ms"] == 0 and c["link_loss"] == 0
     if isinstance(policy, str):
         ctrl = Controller(policy, env, safety=safety)
         act = lambda e, obs: ctrl.act(e)  # noqa: E731
         name = ctrl.name
+        placement = ctrl.placement
     else:
+        placement = "onboard" if safety == "none" else "edge"  # the layer runs at the edge
         guard = SafetyFilter(env, safety) if safety != "none" else None
         act = (lambda e, obs: guard.filter(e, policy(e, obs))) if guard else policy  # noqa: E731
         name = getattr(policy, "__name__", "python")
+    if placement == "edge" and not ideal_link:
+        # Commands of an edge controller cross the link in `vertiport run` only; flying them
+        # here undelayed would not be the same run.
+        raise ValueError(f"evaluate: {name}: an edge controller over a non-ideal link "
+                         "(scenario link) is evaluated by `vertiport run`, not here")
     acc = RunAccumulator()
     start = time.perf_counter()
     for k in range(episodes):
@@ -58,5 +67,7 @@ def evaluate(policy, scenario=DEFAULT_SCENARIO, episodes=100, seed=1, safety="no
         acc.add_episode(env, limit_steps)
     summary = acc.summary(time.perf_counter() - start)
     summary.update({"controller": name, "safety": safety, "scenario": env.config["name"],
-                    "seed": seed, "episodes": episodes})
+                    "seed": seed, "episodes": episodes,
+                    "link": {"latency_ms": c["link_latency_ms"], "jitter_ms": c["link_jitter_ms"],
+                             "loss": c["link_loss"], "placement": placement}})
     return summary
