@@ -74,7 +74,9 @@ void RegisterPlanBench(CLI::App* root, CommandList* commands) {
       ->capture_default_str();
   app->add_option("--seed", args->seed, "seed of the query episodes")->check(SeedValidator())->capture_default_str();
   app->add_option("--out", args->out, "OMPL benchmark log file (.log)")->required();
-  app->add_option("--set", args->options, "planner option key=value (OmplConfig field), repeatable");
+  app->add_option("--set", args->options,
+                  "planner option key=value (OmplConfig field), repeatable; " +
+                      planners::OmplParamsHelp());
   commands->push_back({app, [args]() { return RunPlanBench(*args); }});
 }
 

@@ -9,6 +9,7 @@
 #include "core/metrics.h"
 #include "core/runner.h"
 #include "core/trajectory_recorder.h"
+#include "planners/ompl_config.h"
 #include "planners/safety/safety_spec.h"
 
 #include <nlohmann/json.hpp>
@@ -150,7 +151,9 @@ void RegisterRun(CLI::App* root, CommandList* commands) {
   auto args = std::make_shared<RunArgs>();
   CLI::App* app = root->add_subcommand("run", "Fly a controller through seeded episodes");
   app->add_option("--scenario", args->scenario, "scenario file")->required();
-  app->add_option("--controller", args->controller, Controllers().Usages(" | "))->required();
+  app->add_option("--controller", args->controller,
+                  Controllers().Usages(" | ") + "\n" + planners::OmplParamsHelp())
+      ->required();
   AddSafetyOptions(app, &args->safety);
   app->add_option("--episodes", args->episodes, "number of episodes")
       ->check(CountValidator(1, kMaxEpisodes))

@@ -2,11 +2,13 @@
 
 #include "core/base/config_reader.h"
 
+#include <nlohmann/json.hpp>
+
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <functional>
-#include <map>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -23,16 +25,6 @@ std::string Num(double v) {
 
 [[noreturn]] void Fail(const std::string& field, const std::string& value, const std::string& what) {
   throw ConfigError(field + ": value " + value + " " + what);
-}
-
-void Positive(const char* field, double v) {
-  if (!(std::isfinite(v) && v > 0.0)) Fail(field, Num(v), "must be a finite number > 0");
-}
-void NonNegative(const char* field, double v) {
-  if (!(std::isfinite(v) && v >= 0.0)) Fail(field, Num(v), "must be a finite number >= 0");
-}
-void Fraction(const char* field, double v) {
-  if (!(std::isfinite(v) && v >= 0.0 && v <= 1.0)) Fail(field, Num(v), "must be in [0, 1]");
 }
 
 double ParseDouble(const std::string& key, const std::string& text) {
@@ -57,61 +49,228 @@ bool ParseBool(const std::string& key, const std::string& text) {
   Fail(key, "'" + text + "'", "is not a boolean (true/false)");
 }
 
-using Setter = std::function<void(const std::string& key, const std::string& text, OmplConfig*)>;
+using nlohmann::json;
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// The one list of settable fields (command-line suffix "key=value").
-const std::map<std::string, Setter>& Setters() {
-  auto d = [](double OmplConfig::*m) {
-    return Setter([m](const std::string& k, const std::string& t, OmplConfig* c) { c->*m = ParseDouble(k, t); });
+// One settable field of OmplConfig: how its text is read, its bounds (numbers lie in [lo, hi],
+// open at an end where `*_open`; hi = inf: no upper bound, lo = -inf: none), unit and meaning.
+// `rule` replaces the bound phrase of messages and help where bounds alone do not say it;
+// `also` is a cross-field check (an error phrase, or empty).
+struct Param {
+  enum Kind {
+    kReal,    // double, finite
+    kInt,     // int (32-bit)
+    kInt64,   // std::int64_t
+    kSeed,    // std::uint32_t, read as an integer in [0, 2^32)
+    kBool,
+    kChoice,  // std::string, one of `choices`
   };
-  auto i = [](int OmplConfig::*m) {
-    return Setter([m](const std::string& k, const std::string& t, OmplConfig* c) {
-      const std::int64_t v = ParseInt(k, t);
-      if (v < -(1LL << 31) || v >= (1LL << 31)) Fail(k, t, "is out of range");
-      c->*m = static_cast<int>(v);
-    });
-  };
-  static const std::map<std::string, Setter> setters = {
-      {"planner", [](const std::string&, const std::string& t, OmplConfig* c) { c->planner = t; }},
-      {"time_budget_s", d(&OmplConfig::time_budget_s)},
-      {"initial_time_budget_s", d(&OmplConfig::initial_time_budget_s)},
-      {"max_iterations",
-       [](const std::string& k, const std::string& t, OmplConfig* c) { c->max_iterations = ParseInt(k, t); }},
-      {"stop_on_first_solution",
-       [](const std::string& k, const std::string& t, OmplConfig* c) { c->stop_on_first_solution = ParseBool(k, t); }},
-      {"ompl_seed",
-       [](const std::string& k, const std::string& t, OmplConfig* c) {
-         const std::int64_t v = ParseInt(k, t);
-         if (v < 0 || v > 0xFFFFFFFFLL) Fail(k, t, "must be in [0, 2^32)");
-         c->ompl_seed = static_cast<std::uint32_t>(v);
-       }},
-      {"safety_margin", d(&OmplConfig::safety_margin)},
-      {"uav_margin", d(&OmplConfig::uav_margin)},
-      {"nce_margin", d(&OmplConfig::nce_margin)},
-      {"margin_ramp_s", d(&OmplConfig::margin_ramp_s)},
-      {"nce_inflation_rate", d(&OmplConfig::nce_inflation_rate)},
-      {"nce_inflation_max", d(&OmplConfig::nce_inflation_max)},
-      {"plan_horizon_s", d(&OmplConfig::plan_horizon_s)},
-      {"min_control_steps", i(&OmplConfig::min_control_steps)},
-      {"max_control_steps", i(&OmplConfig::max_control_steps)},
-      {"goal_bias", d(&OmplConfig::goal_bias)},
-      {"guide_fraction", d(&OmplConfig::guide_fraction)},
-      {"route_sample_fraction", d(&OmplConfig::route_sample_fraction)},
-      {"velocity_weight", d(&OmplConfig::velocity_weight)},
-      {"sst_selection_radius", d(&OmplConfig::sst_selection_radius)},
-      {"sst_pruning_radius", d(&OmplConfig::sst_pruning_radius)},
-      {"approach_radius", d(&OmplConfig::approach_radius)},
-      {"cruise_speed", d(&OmplConfig::cruise_speed)},
-      {"nce_violation_tolerance", d(&OmplConfig::nce_violation_tolerance)},
-      {"deviation_tolerance", d(&OmplConfig::deviation_tolerance)},
-      {"recheck_margin_scale", d(&OmplConfig::recheck_margin_scale)},
-      {"retry_interval_steps", i(&OmplConfig::retry_interval_steps)},
-      {"keep_plan_s", d(&OmplConfig::keep_plan_s)},
-      {"position_gain", d(&OmplConfig::position_gain)},
-      {"velocity_gain", d(&OmplConfig::velocity_gain)},
-      {"fallback", [](const std::string&, const std::string& t, OmplConfig* c) { c->fallback = t; }},
-  };
-  return setters;
+  const char* name;
+  Kind kind;
+  const char* unit;
+  double lo, hi;
+  bool lo_open, hi_open;
+  std::vector<std::string> choices;
+  const char* rule;
+  const char* doc;
+  std::function<json(const OmplConfig&)> get;
+  std::function<void(OmplConfig*, const json&)> set;
+  std::function<std::string(const OmplConfig&)> also;
+};
+
+template <typename T>
+Param Field(const char* name, Param::Kind kind, const char* unit, double lo, bool lo_open,
+            double hi, bool hi_open, T OmplConfig::*member, const char* doc,
+            const char* rule = nullptr) {
+  return {name, kind, unit, lo, hi, lo_open, hi_open, {}, rule, doc,
+          [member](const OmplConfig& c) { return json(c.*member); },
+          [member](OmplConfig* c, const json& v) { c->*member = v.get<T>(); },
+          {}};
+}
+
+// Reals: (0, inf), [0, inf), [0, 1].
+Param Positive(const char* name, const char* unit, double OmplConfig::*m, const char* doc) {
+  return Field(name, Param::kReal, unit, 0.0, true, kInf, true, m, doc);
+}
+Param NonNegative(const char* name, const char* unit, double OmplConfig::*m, const char* doc) {
+  return Field(name, Param::kReal, unit, 0.0, false, kInf, true, m, doc);
+}
+Param Fraction(const char* name, double OmplConfig::*m, const char* doc) {
+  return Field(name, Param::kReal, "1", 0.0, false, 1.0, false, m, doc);
+}
+
+// The one list of OmplConfig's settable fields (the header's order): the `key=value` suffixes
+// of `ompl:<PLANNER>` and `plan-bench --set`, Validate(), the help text and the summary echo.
+const std::vector<Param>& Params() {
+  using K = Param::Kind;
+  static const std::vector<Param> params = [] {
+    std::vector<Param> p = {
+        {"planner", K::kChoice, "", 0, 0, false, false, KnownOmplPlanners(), nullptr,
+         "OMPL control planner",
+         [](const OmplConfig& c) { return json(c.planner); },
+         [](OmplConfig* c, const json& v) { c->planner = v.get<std::string>(); },
+         {}},
+        Positive("time_budget_s", "s", &OmplConfig::time_budget_s, "wall-clock budget of one replan"),
+        Positive("initial_time_budget_s", "s", &OmplConfig::initial_time_budget_s,
+                 "budget of each UAV's pre-flight plan (BeginEpisode)"),
+        Field("max_iterations", K::kInt64, "", 0, false, kInf, true, &OmplConfig::max_iterations,
+              "iteration cap per plan; with a budget that never expires, plans depend on the seeds "
+              "only",
+              "must be >= 0 (0 = no cap)"),
+        Field("stop_on_first_solution", K::kBool, "", 0, false, 0, false,
+              &OmplConfig::stop_on_first_solution,
+              "stop at the first exact solution (SST would refine until the budget expires)"),
+        Field("ompl_seed", K::kSeed, "", 0, false, 4294967296.0, true, &OmplConfig::ompl_seed,
+              "process-wide OMPL seed, set once", "must be in [0, 2^32)"),
+        NonNegative("safety_margin", "m", &OmplConfig::safety_margin,
+                    "added to r + delta around the structure"),
+        NonNegative("uav_margin", "m", &OmplConfig::uav_margin, "added to 2 r + delta between UAVs"),
+        NonNegative("nce_margin", "m", &OmplConfig::nce_margin, "added to r + r_nce + delta around NCEs"),
+        NonNegative("margin_ramp_s", "s", &OmplConfig::margin_ramp_s,
+                    "a plan starting inside a margin grows its margins from 0 over this time"),
+        NonNegative("nce_inflation_rate", "m/s", &OmplConfig::nce_inflation_rate,
+                    "NCE prediction radius growth with prediction time"),
+        NonNegative("nce_inflation_max", "m", &OmplConfig::nce_inflation_max, "cap of that growth"),
+        Positive("plan_horizon_s", "s", &OmplConfig::plan_horizon_s,
+                 "longest plan (also capped by the episode end)"),
+        Field("min_control_steps", K::kInt, "steps", 1, false, kInf, true,
+              &OmplConfig::min_control_steps, "shortest constant-control segment"),
+        Field("max_control_steps", K::kInt, "steps", -kInf, false, kInf, true,
+              &OmplConfig::max_control_steps, "longest constant-control segment"),
+        Fraction("goal_bias", &OmplConfig::goal_bias, "share of samples drawn from the goal region"),
+        Fraction("guide_fraction", &OmplConfig::guide_fraction,
+                 "share of sampled controls that follow the route guide"),
+        Fraction("route_sample_fraction", &OmplConfig::route_sample_fraction,
+                 "share of sampled states drawn around the route rather than uniformly"),
+        Positive("velocity_weight", "s", &OmplConfig::velocity_weight,
+                 "weight of velocity in the state distance"),
+        Positive("sst_selection_radius", "", &OmplConfig::sst_selection_radius,
+                 "SST's BestNear radius in the state distance"),
+        Positive("sst_pruning_radius", "", &OmplConfig::sst_pruning_radius, "SST's witness radius"),
+        Positive("approach_radius", "m", &OmplConfig::approach_radius,
+                 "from the spine axis of the side approach to covered pads"),
+        Positive("cruise_speed", "m/s", &OmplConfig::cruise_speed, "speed of the route guide"),
+        Positive("nce_violation_tolerance", "m", &OmplConfig::nce_violation_tolerance,
+                 "re-predict an NCE that deviates more from its prediction"),
+        Positive("deviation_tolerance", "m", &OmplConfig::deviation_tolerance,
+                 "replan when the UAV is this far from its plan"),
+        Fraction("recheck_margin_scale", &OmplConfig::recheck_margin_scale,
+                 "committed plans are re-checked every step with this share of the margins"),
+        Field("retry_interval_steps", K::kInt, "steps", 1, false, kInf, true,
+              &OmplConfig::retry_interval_steps, "a UAV without a plan retries every N steps"),
+        NonNegative("keep_plan_s", "s", &OmplConfig::keep_plan_s,
+                    "a plan found in conflict only later than this is still flown while replanning fails"),
+        NonNegative("position_gain", "1/s^2", &OmplConfig::position_gain, "feedback on the plan's position"),
+        NonNegative("velocity_gain", "1/s", &OmplConfig::velocity_gain, "feedback on the plan's velocity"),
+        {"fallback", K::kChoice, "", 0, 0, false, false, {"brake", "potential"},
+         "must be 'brake' or 'potential'",
+         "without a plan: brake (a = -v/dt clipped) or fly the potential field",
+         [](const OmplConfig& c) { return json(c.fallback); },
+         [](OmplConfig* c, const json& v) { c->fallback = v.get<std::string>(); },
+         {}},
+    };
+    for (Param& q : p) {
+      if (std::string(q.name) == "max_control_steps") {
+        q.also = [](const OmplConfig& c) {
+          return c.max_control_steps < c.min_control_steps
+                     ? "must be >= min_control_steps (" + std::to_string(c.min_control_steps) + ")"
+                     : std::string();
+        };
+      }
+    }
+    return p;
+  }();
+  return params;
+}
+
+const Param* Find(const std::string& key) {
+  for (const Param& p : Params()) {
+    if (key == p.name) return &p;
+  }
+  return nullptr;
+}
+
+std::string Join(const std::vector<std::string>& items, const char* separator) {
+  std::string out;
+  for (const std::string& s : items) out += (out.empty() ? "" : separator) + s;
+  return out;
+}
+
+// The bounds of `p` for help, e.g. "(0, inf)", "[1, inf)", "RRT | SST".
+std::string Bounds(const Param& p) {
+  if (p.kind == Param::kBool) return "true | false";
+  if (p.kind == Param::kChoice) return Join(p.choices, " | ");
+  if (p.kind == Param::kSeed) return "[0, 2^32)";
+  if (p.lo == -kInf) return "[min_control_steps, inf)";  // max_control_steps: bound by `also`
+  return std::string(p.lo_open ? "(" : "[") + Num(p.lo) + ", " + (p.hi == kInf ? "inf" : Num(p.hi)) +
+         (p.hi_open ? ")" : "]");
+}
+
+// The phrase of a bound violation, as Validate() has always written it.
+std::string Rule(const Param& p) {
+  if (p.rule) return p.rule;
+  if (p.kind == Param::kChoice) return "is not a known OMPL planner (known: " + KnownOmplPlannersText() + ")";
+  if (p.hi == kInf) {
+    const std::string op = p.lo_open ? "> " : ">= ";
+    return (p.kind == Param::kReal ? "must be a finite number " : "must be ") + op + Num(p.lo);
+  }
+  return "must be in " + Bounds(p);
+}
+
+// The value as messages print it: numbers plain, strings quoted.
+std::string ValueText(const json& v) {
+  if (v.is_string()) return "'" + v.get<std::string>() + "'";
+  if (v.is_number_float()) return Num(v.get<double>());
+  return v.dump();
+}
+
+// Checks the value of `p` in `config`; throws ConfigError "<field>: value <v> <rule>".
+void Check(const Param& p, const OmplConfig& config) {
+  const json v = p.get(config);
+  bool ok = true;
+  switch (p.kind) {
+    case Param::kBool:
+    case Param::kSeed: break;  // every value of the type is valid
+    case Param::kChoice: {
+      ok = false;
+      for (const std::string& c : p.choices) ok |= v == c;
+      break;
+    }
+    case Param::kReal:
+    case Param::kInt:
+    case Param::kInt64: {
+      const double x = v.get<double>();
+      ok = (p.kind != Param::kReal || std::isfinite(x)) && (p.lo_open ? x > p.lo : x >= p.lo) &&
+           (p.hi_open ? x < p.hi : x <= p.hi);
+      break;
+    }
+  }
+  if (!ok) Fail(p.name, ValueText(v), Rule(p));
+  if (p.also) {
+    const std::string what = p.also(config);
+    if (!what.empty()) Fail(p.name, ValueText(v), what);
+  }
+}
+
+// Text of a `key=value` suffix to the JSON value of `p`.
+json FromText(const Param& p, const std::string& key, const std::string& text) {
+  switch (p.kind) {
+    case Param::kReal: return ParseDouble(key, text);
+    case Param::kInt: {
+      const std::int64_t v = ParseInt(key, text);
+      if (v < -(1LL << 31) || v >= (1LL << 31)) Fail(key, text, "is out of range");
+      return static_cast<int>(v);
+    }
+    case Param::kInt64: return ParseInt(key, text);
+    case Param::kSeed: {
+      const std::int64_t v = ParseInt(key, text);
+      if (v < 0 || v > 0xFFFFFFFFLL) Fail(key, text, Rule(p));
+      return static_cast<std::uint32_t>(v);
+    }
+    case Param::kBool: return ParseBool(key, text);
+    case Param::kChoice: return text;
+  }
+  Fail(key, "'" + text + "'", "cannot be read");
 }
 
 }  // namespace
@@ -121,60 +280,37 @@ const std::vector<std::string>& KnownOmplPlanners() {
   return names;
 }
 
-std::string KnownOmplPlannersText() {
-  std::string out;
-  for (const std::string& n : KnownOmplPlanners()) out += (out.empty() ? "" : ", ") + n;
-  return out;
-}
+std::string KnownOmplPlannersText() { return Join(KnownOmplPlanners(), ", "); }
 
 void OmplConfig::Validate() const {
-  bool known = false;
-  for (const std::string& n : KnownOmplPlanners()) known |= n == planner;
-  if (!known) Fail("planner", "'" + planner + "'", "is not a known OMPL planner (known: " + KnownOmplPlannersText() + ")");
-  Positive("time_budget_s", time_budget_s);
-  Positive("initial_time_budget_s", initial_time_budget_s);
-  if (max_iterations < 0) Fail("max_iterations", std::to_string(max_iterations), "must be >= 0 (0 = no cap)");
-  NonNegative("safety_margin", safety_margin);
-  NonNegative("uav_margin", uav_margin);
-  NonNegative("nce_margin", nce_margin);
-  NonNegative("margin_ramp_s", margin_ramp_s);
-  NonNegative("nce_inflation_rate", nce_inflation_rate);
-  NonNegative("nce_inflation_max", nce_inflation_max);
-  Positive("plan_horizon_s", plan_horizon_s);
-  if (min_control_steps < 1) Fail("min_control_steps", std::to_string(min_control_steps), "must be >= 1");
-  if (max_control_steps < min_control_steps) {
-    Fail("max_control_steps", std::to_string(max_control_steps),
-         "must be >= min_control_steps (" + std::to_string(min_control_steps) + ")");
-  }
-  Fraction("goal_bias", goal_bias);
-  Fraction("guide_fraction", guide_fraction);
-  Fraction("route_sample_fraction", route_sample_fraction);
-  Positive("velocity_weight", velocity_weight);
-  Positive("sst_selection_radius", sst_selection_radius);
-  Positive("sst_pruning_radius", sst_pruning_radius);
-  Positive("approach_radius", approach_radius);
-  Positive("cruise_speed", cruise_speed);
-  Positive("nce_violation_tolerance", nce_violation_tolerance);
-  Positive("deviation_tolerance", deviation_tolerance);
-  Fraction("recheck_margin_scale", recheck_margin_scale);
-  if (retry_interval_steps < 1) Fail("retry_interval_steps", std::to_string(retry_interval_steps), "must be >= 1");
-  NonNegative("keep_plan_s", keep_plan_s);
-  NonNegative("position_gain", position_gain);
-  NonNegative("velocity_gain", velocity_gain);
-  if (fallback != "brake" && fallback != "potential") {
-    Fail("fallback", "'" + fallback + "'", "must be 'brake' or 'potential'");
-  }
+  for (const Param& p : Params()) Check(p, *this);
 }
 
 void SetOmplConfigField(const std::string& key, const std::string& value, OmplConfig* config) {
-  const auto& setters = Setters();
-  const auto it = setters.find(key);
-  if (it == setters.end()) {
-    std::string known;
-    for (const auto& kv : setters) known += (known.empty() ? "" : ", ") + kv.first;
-    throw ConfigError("ompl option '" + key + "' is unknown (known: " + known + ")");
+  const Param* p = Find(key);
+  if (p == nullptr) {
+    std::vector<std::string> known;
+    for (const Param& q : Params()) known.push_back(q.name);
+    throw ConfigError("ompl option '" + key + "' is unknown (known: " + Join(known, ", ") + ")");
   }
-  it->second(key, value, config);
+  p->set(config, FromText(*p, key, value));
+}
+
+nlohmann::json OmplParamsJson(const OmplConfig& config) {
+  json j = json::object();
+  for (const Param& p : Params()) j[p.name] = p.get(config);
+  return j;
+}
+
+std::string OmplParamsHelp() {
+  const OmplConfig defaults;
+  std::ostringstream s;
+  s << "ompl:<PLANNER>[,key=value...] keys:\n";
+  for (const Param& p : Params()) {
+    s << "  " << p.name << (*p.unit ? std::string(" [") + p.unit + "]" : std::string()) << " in "
+      << Bounds(p) << ", default " << p.get(defaults).dump() << ": " << p.doc << "\n";
+  }
+  return s.str();
 }
 
 OmplConfig ParseOmplControllerName(const std::string& name) {

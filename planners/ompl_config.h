@@ -1,7 +1,11 @@
 #pragma once
 /// Configuration of the OMPL kinodynamic planners and of the controller that flies their plans.
 /// A plain struct with in-class defaults; Validate() throws io::ConfigError naming the field and
-/// the value. No OMPL headers here.
+/// the value. Every settable field is declared once, in the parameter table of ompl_config.cc
+/// (name, member, bounds, unit, meaning), which reads `key=value`, validates, writes the help
+/// and the summary.json echo. No OMPL headers here.
+
+#include <nlohmann/json_fwd.hpp>
 
 #include <cstdint>
 #include <string>
@@ -76,5 +80,11 @@ OmplConfig ParseOmplControllerName(const std::string& name);
 
 /// Sets one field by name from text; throws io::ConfigError for unknown keys or bad values.
 void SetOmplConfigField(const std::string& key, const std::string& value, OmplConfig* config);
+
+/// Every settable field by name with its value (summary.json `controller_stats.ompl_params`).
+nlohmann::json OmplParamsJson(const OmplConfig& config);
+
+/// One line per settable field: name [unit] in bounds, default: meaning (for --help).
+std::string OmplParamsHelp();
 
 }  // namespace vp::planners

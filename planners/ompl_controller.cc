@@ -257,6 +257,7 @@ void OmplController::WriteStats(nlohmann::json* out) const {
   j["initial_time_budget_s"] = config_.initial_time_budget_s;
   j["max_iterations"] = config_.max_iterations;
   j["fallback_mode"] = config_.fallback;
+  j["ompl_params"] = OmplParamsJson(config_);  // every setting used, from the one table
   j["initial_plans"] = {{"count", stats_.initial_times_s.size()},
                         {"solved", stats_.initial_solved},
                         {"time_s", Percentiles(stats_.initial_times_s)}};
