@@ -89,10 +89,23 @@ struct PpoStats {
   double value_loss = 0.0;     ///< of the last minibatch
 };
 
+/// Wall time spent in each phase of training, s (summed over iterations), to show where the
+/// next bottleneck is.
+struct PhaseTimes {
+  double simulate = 0.0;  ///< core::Step of the rollout's environments
+  double observe = 0.0;   ///< building the agents' observations
+  double infer = 0.0;     ///< the rollout's batched forward passes and action sampling
+  double forward = 0.0;   ///< PPO update: forward pass and loss
+  double backward = 0.0;  ///< PPO update: backward pass and gradient clipping
+  double optimise = 0.0;  ///< PPO update: Adam steps
+  double Total() const { return simulate + observe + infer + forward + backward + optimise; }
+};
+
 /// PPO epochs over shuffled minibatches of `r` (advantage and returns filled in), advantages
 /// normalised per minibatch. `opt` steps every parameter, `critic_opt` the value head alone.
 PpoStats PpoUpdate(PolicyNet& net, torch::optim::Optimizer& opt, torch::optim::Optimizer& critic_opt,
-                   const Rollout& r, const PpoSettings& s, core::Rng* rng);
+                   const Rollout& r, const PpoSettings& s, core::Rng* rng,
+                   PhaseTimes* times = nullptr);
 
 /// 1 - Var(returns - values) / Var(returns): how much of the returns the critic explains
 /// (1 perfect, 0 no better than a constant, negative worse).

@@ -30,6 +30,12 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
+// Seconds since *t; moves *t to now (consecutive phases share one clock reading).
+double Seconds(Clock::time_point since, Clock::time_point* t) {
+  *t = Clock::now();
+  return std::chrono::duration<double>(*t - since).count();
+}
+
 /// One row of learning_curve.csv: one PPO iteration.
 struct CurveRow {
   std::int64_t env_steps = 0, agent_steps = 0;
@@ -67,7 +73,7 @@ void Project(float* a, double a_max) {
 
 // Plays episodes [first, first + count) of `seed` to completion with the stochastic policy.
 void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed,
-                    std::int64_t first, int count, core::Rng* rng, Rollout* out) {
+                    std::int64_t first, int count, core::Rng* rng, Rollout* out, PhaseTimes* times) {
   torch::NoGradGuard no_grad;
   const int num_uavs = model.config().num_uavs;
   core::ObservationOptions obs_options;
@@ -83,6 +89,7 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
   bool any_active = true;
   while (any_active) {
     // Observe every active agent straight into the rollout; the batch reads those rows back.
+    auto t = Clock::now();
     const std::size_t base = out->size();
     step_agent.clear();
     for (int e = 0; e < count; ++e) {
@@ -95,6 +102,7 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
     }
     std::vector<int> rows(step_agent.size());
     std::iota(rows.begin(), rows.end(), static_cast<int>(base));
+    times->observe += Seconds(t, &t);
     auto [mean, value] = net->Forward(MakeBatch(out->obs, rows));
     mean = mean.contiguous();
     const torch::Tensor std = torch::exp(net->log_std).contiguous();
@@ -126,6 +134,7 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
       Project(a, model.config().a_max);
       actions[e][i] = core::Vec3(a[0], a[1], a[2]);
     }
+    times->infer += Seconds(t, &t);
     any_active = false;
     for (int e = 0; e < count; ++e) {
       if (envs[e].done) continue;
@@ -133,6 +142,7 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
       ++out->env_steps;
       any_active |= !envs[e].done;
     }
+    times->simulate += Seconds(t, &t);
     for (std::size_t r = 0; r < step_agent.size(); ++r) {
       const int key = step_agent[r];
       const int e = key / num_uavs, i = key % num_uavs;
@@ -280,7 +290,9 @@ double ExplainedVariance(const std::vector<float>& value, const std::vector<floa
 }
 
 PpoStats PpoUpdate(PolicyNet& net, torch::optim::Optimizer& opt, torch::optim::Optimizer& critic_opt,
-                   const Rollout& r, const PpoSettings& s, core::Rng* rng) {
+                   const Rollout& r, const PpoSettings& s, core::Rng* rng, PhaseTimes* times) {
+  PhaseTimes unused;
+  if (!times) times = &unused;
   PpoStats stats;
   const int n = static_cast<int>(r.size());
   std::vector<int> order(n);
@@ -292,6 +304,7 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Optimizer& opt, torch::optim::O
     double epoch_kl = 0.0;
     int epoch_steps = 0;
     for (int lo = 0; lo < n; lo += s.minibatch) {
+      auto t = Clock::now();
       const int hi = std::min(n, lo + s.minibatch);
       std::vector<int> rows(order.begin() + lo, order.begin() + hi);
       const ObsBatch batch = MakeBatch(r.obs, rows);
@@ -318,18 +331,22 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Optimizer& opt, torch::optim::O
       }
       opt.zero_grad();
       critic_opt.zero_grad();
+      times->forward += Seconds(t, &t);
       if (s.critic_only) {
         // Only the value head moves: the shared encoder and the actor stay as they are.
         loss.value.backward();
         torch::nn::utils::clip_grad_norm_(net->critic_parameters(), s.max_grad_norm);
+        times->backward += Seconds(t, &t);
         critic_opt.step();
       } else {
         loss.total.backward();
         torch::nn::utils::clip_grad_norm_(net->parameters(), s.max_grad_norm);
+        times->backward += Seconds(t, &t);
         opt.step();
         torch::NoGradGuard no_grad;
         net->log_std.clamp_(s.log_std_min, s.log_std_max);
       }
+      times->optimise += Seconds(t, &t);
       ++stats.minibatches;
       const double kl = loss.approx_kl.item<double>();
       kl_sum += kl;
@@ -354,6 +371,16 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Optimizer& opt, torch::optim::O
 }
 
 namespace {
+
+void PrintTimeShares(const PhaseTimes& t) {
+  const double total = t.Total();
+  if (total <= 0.0) return;
+  std::fprintf(stderr,
+               "time shares of PPO iterations (%.1f s): simulate %.1f %%, observe %.1f %%, infer "
+               "%.1f %%, update forward %.1f %%, backward %.1f %%, optimiser %.1f %%\n",
+               total, 100 * t.simulate / total, 100 * t.observe / total, 100 * t.infer / total,
+               100 * t.forward / total, 100 * t.backward / total, 100 * t.optimise / total);
+}
 
 bool AllFinite(PolicyNet& net) {
   for (const auto& p : net->parameters()) {
@@ -720,12 +747,13 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
 
   const std::string policy_path = request.out_dir + "/policy.pt";
   const double wall_before = st.wall_time_s;
+  PhaseTimes phase_times;  // of this process's PPO iterations, printed every 25 and at the end
   TrainOutcome outcome;
   while (st.env_steps < request.env_steps) {
     Rollout r;
     CollectRollout(model, net, request.seed,
                    static_cast<std::int64_t>(st.iteration) * config.episodes_per_iteration,
-                   config.episodes_per_iteration, &rng, &r);
+                   config.episodes_per_iteration, &rng, &r, &phase_times);
     if (!config.freeze_normalizer) {
       net->UpdateNormalizer(MakeBatch(r.obs));
       Reevaluate(net, &r);  // old log-probabilities and values under the new statistics
@@ -761,7 +789,7 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
     ppo.log_std_min = config.log_std_min;
     ppo.log_std_max = config.log_std_max;
     ppo.critic_only = st.iteration < config.critic_warmup_iterations;
-    const PpoStats update = PpoUpdate(net, opt, critic_opt, r, ppo, &rng);
+    const PpoStats update = PpoUpdate(net, opt, critic_opt, r, ppo, &rng, &phase_times);
     if (update.diverged || !AllFinite(net)) {
       // Name a checkpoint only if one exists (from this run or the one it resumed).
       const fs::path manifest = fs::path(request.out_dir) / "checkpoint.json";
@@ -804,6 +832,7 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
                    update.approx_kl, update.clip_fraction, explained_variance, update.epochs_run,
                    torch::exp(net->log_std).mean().item<double>());
     }
+    if (request.progress && st.iteration % 25 == 0) PrintTimeShares(phase_times);
     const bool last = st.env_steps >= request.env_steps;
     if (last || st.iteration % config.checkpoint_every == 0) {
       SaveCheckpoint(request.out_dir, net, opt, critic_opt, rng, st);
@@ -816,6 +845,7 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
       SavePolicy(net, (dir / ("policy_" + std::to_string(st.env_steps) + ".pt")).string());
     }
   }
+  if (request.progress) PrintTimeShares(phase_times);
   outcome.env_steps = st.env_steps;
   outcome.agent_steps = st.agent_steps;
   outcome.iterations = st.iteration;
