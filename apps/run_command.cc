@@ -47,19 +47,26 @@ std::string Partner(const core::Model& model, const core::MissionRecord& m) {
   return std::string(m.collision == core::CollisionKind::kUav ? "uav" : "nce") + std::to_string(m.partner);
 }
 
-void WriteEpisodesCsv(const std::string& path, const core::Model& model, const core::RunResult& run) {
-  io::AtomicFile file(path);
-  std::ostream& out = file.stream();
-  out << "episode,uav,mission,outcome,collision_partner,arrival_time_s,boundary_exits,"
-         "min_clearance_m,reward\n";
-  for (const core::MissionRecord& m : run.missions) {
+/// episodes.csv, one row per UAV mission, written as episodes finish.
+class EpisodesCsv {
+ public:
+  EpisodesCsv(const std::string& path, const core::Model& model) : file_(path), model_(model) {
+    file_.stream() << "episode,uav,mission,outcome,collision_partner,arrival_time_s,"
+                      "boundary_exits,min_clearance_m,reward\n";
+  }
+  void Write(const core::MissionRecord& m) {
+    std::ostream& out = file_.stream();
     out << m.episode << ',' << m.uav << ',' << core::ToString(m.type) << ',' << Outcome(m) << ','
-        << Partner(model, m) << ',';
+        << Partner(model_, m) << ',';
     if (m.arrival_time_s >= 0) out << io::Format("%.1f", m.arrival_time_s);
     out << io::Format(",%d,%.6f,%.1f\n", m.boundary_exits, m.min_clearance_m, m.reward);
   }
-  file.Commit();
-}
+  void Commit() { file_.Commit(); }
+
+ private:
+  io::AtomicFile file_;
+  const core::Model& model_;
+};
 
 class ProgressBar {
  public:
@@ -97,15 +104,27 @@ int Run(const RunArgs& args) {
     recorder->set_controller(controller.get());  // the safety layer marks its interventions
   }
 
+  // Mission records are streamed into episodes.csv and the summary's accumulator as episodes
+  // finish, so memory stays bounded however many episodes are flown.
+  EpisodesCsv csv(staging + "/episodes.csv", model);
+  core::SummaryAccumulator accumulator;
   core::RunOptions options;
   options.episodes = args.episodes;
   options.seed = args.seed_given ? args.seed : model.config().seed;
+  options.keep_missions = false;
+  options.on_episode = [&](const std::vector<core::MissionRecord>& missions, double reward) {
+    for (const core::MissionRecord& m : missions) {
+      csv.Write(m);
+      accumulator.AddMission(m);
+    }
+    accumulator.AddEpisodeReward(reward);
+  };
   ProgressBar progress(::isatty(STDERR_FILENO));
   const core::RunResult run = core::RunEpisodes(
       model, controller.get(), options, recorder.get(),
       [&progress](std::int64_t d, std::int64_t t) { progress(d, t); });
 
-  const core::RunSummary summary = core::Summarise(run);
+  const core::RunSummary summary = accumulator.Summary();
   nlohmann::json j;
   j["controller"] = controller->name();
   j["safety"] = args.safety.layer;
@@ -117,7 +136,7 @@ int Run(const RunArgs& args) {
   j["seed"] = options.seed;
   j["episodes"] = args.episodes;
   core::WriteSummaryJson(summary, run, &j);
-  core::WriteStructureBreakdown(model, run, &j["structure_collisions_by_component"]);
+  core::WriteStructureBreakdown(model, accumulator, &j["structure_collisions_by_component"]);
   nlohmann::json stats = nlohmann::json::object();
   controller->WriteStats(&stats);
   if (stats.contains("safety_stats")) {
@@ -126,7 +145,7 @@ int Run(const RunArgs& args) {
   }
   j["controller_stats"] = stats;
 
-  WriteEpisodesCsv(staging + "/episodes.csv", model, run);
+  csv.Commit();
   io::WriteFileAtomically(staging + "/summary.json", j.dump(2) + "\n");
   out_dir.Commit();
   std::cout << core::FormatSummaryTable(

@@ -22,57 +22,86 @@ Interval WilsonInterval(std::int64_t k, std::int64_t n, double z) {
 }
 
 DistributionStats Describe(std::vector<double> v) {
+  std::map<double, std::int64_t> counts;
+  for (double x : v) ++counts[x];
+  return Describe(counts);
+}
+
+DistributionStats Describe(const std::map<double, std::int64_t>& counts) {
+  // Walks the distinct values in ascending order, each as often as it occurs: the additions
+  // happen in the order of the sorted list, so the sums are the same bit for bit.
   DistributionStats s;
-  s.count = static_cast<std::int64_t>(v.size());
-  if (v.empty()) return s;
-  std::sort(v.begin(), v.end());
+  for (const auto& [x, k] : counts) s.count += k;
+  if (s.count == 0) return s;
+  const std::int64_t n = s.count;
+  // The i-th order statistic (0-based).
+  auto at = [&counts](std::int64_t i) {
+    for (const auto& [x, k] : counts) {
+      if (i < k) return x;
+      i -= k;
+    }
+    return counts.rbegin()->first;
+  };
   auto quantile = [&](double q) {
-    const double pos = q * (v.size() - 1);
-    const std::size_t lo = static_cast<std::size_t>(std::floor(pos));
-    const std::size_t hi = std::min(lo + 1, v.size() - 1);
-    return v[lo] + (pos - lo) * (v[hi] - v[lo]);
+    const double pos = q * (n - 1);
+    const std::int64_t lo = static_cast<std::int64_t>(std::floor(pos));
+    const std::int64_t hi = std::min(lo + 1, n - 1);
+    const double v_lo = at(lo), v_hi = at(hi);
+    return v_lo + (pos - lo) * (v_hi - v_lo);
   };
   double sum = 0.0;
-  for (double x : v) sum += x;
-  s.mean = sum / v.size();
+  for (const auto& [x, k] : counts)
+    for (std::int64_t j = 0; j < k; ++j) sum += x;
+  s.mean = sum / n;
   double ss = 0.0;
-  for (double x : v) ss += (x - s.mean) * (x - s.mean);
-  s.std = v.size() > 1 ? std::sqrt(ss / (v.size() - 1)) : 0.0;
+  for (const auto& [x, k] : counts)
+    for (std::int64_t j = 0; j < k; ++j) ss += (x - s.mean) * (x - s.mean);
+  s.std = n > 1 ? std::sqrt(ss / (n - 1)) : 0.0;
   s.median = quantile(0.5);
   s.p5 = quantile(0.05);
   s.p95 = quantile(0.95);
-  s.min = v.front();
-  s.max = v.back();
+  s.min = counts.begin()->first;
+  s.max = counts.rbegin()->first;
+  return s;
+}
+
+void SummaryAccumulator::AddMission(const MissionRecord& m) {
+  RunSummary& s = counts_;
+  s.min_clearance_m = std::min(s.min_clearance_m, m.min_clearance_m);
+  ++s.uav_missions;
+  s.boundary_violations += m.boundary_exits;
+  switch (m.outcome) {
+    case UavStatus::kSuccess:
+      ++s.successes;
+      ++arrivals_[m.arrival_time_s];
+      break;
+    case UavStatus::kCollided:
+      ++s.collisions;
+      s.uav_uav += m.collision == CollisionKind::kUav;
+      s.uav_structure += m.collision == CollisionKind::kStructure;
+      s.uav_nce += m.collision == CollisionKind::kNce;
+      if (m.collision == CollisionKind::kStructure) ++structure_collisions_[m.partner];
+      break;
+    default:
+      ++s.timeouts;  // an episode ends with no UAV still active
+      break;
+  }
+}
+
+void SummaryAccumulator::AddEpisodeReward(double reward) { ++episode_rewards_[reward]; }
+
+RunSummary SummaryAccumulator::Summary() const {
+  RunSummary s = counts_;
+  s.arrival_time_s = Describe(arrivals_);
+  s.episode_reward = Describe(episode_rewards_);
   return s;
 }
 
 RunSummary Summarise(const RunResult& run) {
-  RunSummary s;
-  std::vector<double> arrivals;
-  s.min_clearance_m = 1e9;
-  for (const MissionRecord& m : run.missions) {
-    ++s.uav_missions;
-    s.boundary_violations += m.boundary_exits;
-    s.min_clearance_m = std::min(s.min_clearance_m, m.min_clearance_m);
-    switch (m.outcome) {
-      case UavStatus::kSuccess:
-        ++s.successes;
-        arrivals.push_back(m.arrival_time_s);
-        break;
-      case UavStatus::kCollided:
-        ++s.collisions;
-        s.uav_uav += m.collision == CollisionKind::kUav;
-        s.uav_structure += m.collision == CollisionKind::kStructure;
-        s.uav_nce += m.collision == CollisionKind::kNce;
-        break;
-      default:
-        ++s.timeouts;  // an episode ends with no UAV still active
-        break;
-    }
-  }
-  s.arrival_time_s = Describe(std::move(arrivals));
-  s.episode_reward = Describe(run.episode_rewards);
-  return s;
+  SummaryAccumulator acc;
+  for (const MissionRecord& m : run.missions) acc.AddMission(m);
+  for (double r : run.episode_rewards) acc.AddEpisodeReward(r);
+  return acc.Summary();
 }
 
 namespace {
@@ -122,15 +151,20 @@ void WriteSummaryJson(const RunSummary& s, const RunResult& run, nlohmann::json*
   j["controller_time_s"] = run.controller_time_s;
 }
 
-void WriteStructureBreakdown(const Model& model, const RunResult& run, nlohmann::json* out) {
+void WriteStructureBreakdown(const Model& model, const SummaryAccumulator& summary,
+                             nlohmann::json* out) {
   std::map<std::string, std::int64_t> counts;
-  for (const MissionRecord& m : run.missions) {
-    if (m.outcome == UavStatus::kCollided && m.collision == CollisionKind::kStructure) {
-      ++counts[model.structure().components()[m.partner].name];
-    }
+  for (const auto& [component, k] : summary.structure_collisions()) {
+    counts[model.structure().components()[component].name] += k;
   }
   *out = nlohmann::json::object();
   for (const auto& [name, k] : counts) (*out)[name] = k;
+}
+
+void WriteStructureBreakdown(const Model& model, const RunResult& run, nlohmann::json* out) {
+  SummaryAccumulator acc;
+  for (const MissionRecord& m : run.missions) acc.AddMission(m);
+  WriteStructureBreakdown(model, acc, out);
 }
 
 std::string FormatSummaryTable(const RunSummary& s, const RunResult& run,

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include <map>
 #include <string>
 
 namespace vp::core {
@@ -23,6 +24,9 @@ struct DistributionStats {
 };
 /// Percentiles by linear interpolation between order statistics; std is the sample std.
 DistributionStats Describe(std::vector<double> values);
+/// The same from each distinct value and how often it occurs (the same numbers, bit for bit,
+/// as Describe() of the expanded list).
+DistributionStats Describe(const std::map<double, std::int64_t>& value_counts);
 
 struct RunSummary {
   std::int64_t uav_missions = 0;
@@ -35,6 +39,24 @@ struct RunSummary {
 };
 RunSummary Summarise(const RunResult& run);
 
+/// Builds a RunSummary mission by mission, so a run need not keep its mission records: the
+/// memory held is one entry per distinct arrival time (a multiple of dt, so at most the horizon)
+/// and per distinct episode reward (sums of the reward terms), not per mission.
+class SummaryAccumulator {
+ public:
+  SummaryAccumulator() { counts_.min_clearance_m = 1e9; }  // as Summarise() of no mission
+  void AddMission(const MissionRecord& m);
+  void AddEpisodeReward(double reward);
+  RunSummary Summary() const;
+  /// Structure collisions per component index.
+  const std::map<int, std::int64_t>& structure_collisions() const { return structure_collisions_; }
+
+ private:
+  RunSummary counts_;
+  std::map<double, std::int64_t> arrivals_, episode_rewards_;
+  std::map<int, std::int64_t> structure_collisions_;
+};
+
 /// The summary.json object with the keys of SPEC section 7 (and more).
 void WriteSummaryJson(const RunSummary& summary, const RunResult& run, nlohmann::json* out);
 
@@ -44,5 +66,7 @@ std::string FormatSummaryTable(const RunSummary& summary, const RunResult& run,
 
 /// Structure component breakdown of collisions: component name -> count.
 void WriteStructureBreakdown(const Model& model, const RunResult& run, nlohmann::json* out);
+void WriteStructureBreakdown(const Model& model, const SummaryAccumulator& summary,
+                             nlohmann::json* out);
 
 }  // namespace vp::core

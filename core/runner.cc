@@ -33,6 +33,7 @@ RunResult RunEpisodes(const Model& model, Controller* controller, const RunOptio
   EpisodeState state, before;
   StepResult result;
   std::vector<Vec3> actions(model.config().num_uavs, Vec3::Zero());
+  std::vector<MissionRecord> episode_missions;
   const auto t_start = Clock::now();
 
   for (std::int64_t k = 0; k < options.episodes; ++k) {
@@ -58,8 +59,13 @@ RunResult RunEpisodes(const Model& model, Controller* controller, const RunOptio
     out.non_finite_actions += state.non_finite_actions;
     double total = 0.0;
     for (const UavState& u : state.uavs) total += u.episode_reward;
-    out.episode_rewards.push_back(total);
-    AppendMissionRecords(model, state, &out.missions);
+    episode_missions.clear();
+    AppendMissionRecords(model, state, &episode_missions);
+    if (options.on_episode) options.on_episode(episode_missions, total);
+    if (options.keep_missions) {
+      out.episode_rewards.push_back(total);
+      out.missions.insert(out.missions.end(), episode_missions.begin(), episode_missions.end());
+    }
     if (progress) progress(k + 1, options.episodes);
   }
   out.wall_time_s = Seconds(Clock::now() - t_start);

@@ -39,15 +39,23 @@ class StepObserver {
   virtual void EndEpisode(const Model& model, const EpisodeState& state) {}
 };
 
+/// A finished episode's mission records (one per UAV) and its reward summed over the UAVs.
+using EpisodeFn = std::function<void(const std::vector<MissionRecord>& missions, double reward)>;
+
 struct RunOptions {
   std::int64_t episodes = 100;
   std::uint64_t seed = 1;
   std::int64_t first_episode = 0;
+  /// Called after each episode, in order (streaming outputs such as episodes.csv).
+  EpisodeFn on_episode;
+  /// false: RunResult::missions and episode_rewards stay empty, so memory does not grow with
+  /// the number of episodes (use on_episode and a SummaryAccumulator instead).
+  bool keep_missions = true;
 };
 
 struct RunResult {
-  std::vector<MissionRecord> missions;
-  std::vector<double> episode_rewards;  ///< sum over the UAVs of an episode
+  std::vector<MissionRecord> missions;  ///< empty unless RunOptions::keep_missions
+  std::vector<double> episode_rewards;  ///< sum over the UAVs of an episode (same)
   std::int64_t env_steps = 0;
   double wall_time_s = 0.0;     ///< whole loop: controller, observation, simulator
   double sim_time_s = 0.0;      ///< Step() only

@@ -6,6 +6,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cmath>
+#include <map>
+
 namespace vp::core {
 namespace {
 
@@ -29,6 +33,78 @@ TEST(MetricsTest, DescribeQuantiles) {
   EXPECT_NEAR(d.std, std::sqrt(2.5), 1e-12);
   EXPECT_DOUBLE_EQ(d.p5, 1.2);
   EXPECT_DOUBLE_EQ(d.p95, 4.8);
+}
+
+TEST(MetricsTest, DescribeFromValueCountsEqualsDescribeOfTheListBitForBit) {
+  // Values with many repeats, as arrival times (multiples of dt) and episode rewards are.
+  std::vector<double> values;
+  std::map<double, std::int64_t> counts;
+  for (int i = 0; i < 1000; ++i) {
+    const double x = 0.1 * ((i * 7919) % 37) - 1.3;
+    values.push_back(x);
+    ++counts[x];
+  }
+  // The reference: the sorted-list formulas written out.
+  std::vector<double> v = values;
+  std::sort(v.begin(), v.end());
+  double sum = 0.0;
+  for (double x : v) sum += x;
+  const double mean = sum / v.size();
+  auto quantile = [&](double q) {
+    const double pos = q * (v.size() - 1);
+    const std::size_t lo = static_cast<std::size_t>(std::floor(pos));
+    const std::size_t hi = std::min(lo + 1, v.size() - 1);
+    return v[lo] + (pos - lo) * (v[hi] - v[lo]);
+  };
+  const DistributionStats d = Describe(counts);
+  EXPECT_EQ(d.count, 1000);
+  EXPECT_EQ(d.mean, mean);  // exact: same additions in the same order
+  EXPECT_EQ(d.median, quantile(0.5));
+  EXPECT_EQ(d.p5, quantile(0.05));
+  EXPECT_EQ(d.p95, quantile(0.95));
+  EXPECT_EQ(d.min, v.front());
+  EXPECT_EQ(d.max, v.back());
+  const DistributionStats e = Describe(values);
+  EXPECT_EQ(e.mean, d.mean);
+  EXPECT_EQ(e.std, d.std);
+  EXPECT_EQ(Describe(std::map<double, std::int64_t>{}).count, 0);
+}
+
+TEST(MetricsTest, StreamedSummaryEqualsTheSummaryOfTheKeptRecords) {
+  const Model model = testing::PaperModel();
+  planners::StraightController straight;
+  RunOptions kept;
+  kept.episodes = 8;
+  kept.seed = 5;
+  const RunResult run = RunEpisodes(model, &straight, kept);
+  RunOptions streamed = kept;
+  streamed.keep_missions = false;
+  SummaryAccumulator acc;
+  std::vector<MissionRecord> seen;
+  streamed.on_episode = [&](const std::vector<MissionRecord>& missions, double reward) {
+    for (const MissionRecord& m : missions) {
+      acc.AddMission(m);
+      seen.push_back(m);
+    }
+    acc.AddEpisodeReward(reward);
+  };
+  const RunResult light = RunEpisodes(model, &straight, streamed);
+  EXPECT_TRUE(light.missions.empty());
+  EXPECT_TRUE(light.episode_rewards.empty());
+  ASSERT_EQ(seen.size(), run.missions.size());
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    EXPECT_EQ(seen[i].episode, run.missions[i].episode);
+    EXPECT_EQ(seen[i].uav, run.missions[i].uav);
+    EXPECT_EQ(seen[i].reward, run.missions[i].reward);
+  }
+  nlohmann::json a, b, ca, cb;
+  WriteSummaryJson(Summarise(run), run, &a);
+  WriteSummaryJson(acc.Summary(), run, &b);  // timing keys from the same run
+  EXPECT_EQ(a.dump(), b.dump());
+  WriteStructureBreakdown(model, run, &ca);
+  WriteStructureBreakdown(model, acc, &cb);
+  EXPECT_EQ(ca.dump(), cb.dump());
+  EXPECT_GT(acc.Summary().uav_structure, 0);  // the breakdown compared is not empty
 }
 
 TEST(MetricsTest, RatesAreFractionsOfMissionsAndSumToOne) {
