@@ -8,6 +8,7 @@
 #include "core/runner.h"
 #include "planners/controller_factory.h"
 #include "tests/core/test_world.h"
+#include "tests/temp_dir.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -21,8 +22,8 @@ namespace vp::core {
 namespace {
 
 std::string TempPath(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("vp_demos_" + std::to_string(::getpid()) + "_" + name))
-      .string();
+  static const testing::ScopedTempDir dir("demos");  // this process's own, removed at exit
+  return dir.File(name);
 }
 
 std::string Bytes(const std::string& path) {
@@ -75,7 +76,9 @@ class ObservationLog : public StepObserver {
 
 TEST(DemonstrationsTest, OmplExpertStepsRoundTripAsThePoliciesSeeThem) {
   const Model model = testing::PaperModel();
-  auto expert = planners::MakeClassicalController("ompl:RRT", model);
+  // Iteration-capped RRT (budgets not binding): the steps logged do not depend on the machine.
+  auto expert = planners::MakeClassicalController(
+      "ompl:RRT,max_iterations=30000,time_budget_s=600,initial_time_budget_s=600", model);
   DemonstrationRecorder recorder;
   ObservationLog log(&recorder);
   RunOptions options;

@@ -6,6 +6,7 @@
 #include "core/vector_env.h"
 #include "planners/reactive.h"
 #include "test_world.h"
+#include "tests/temp_dir.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -105,27 +106,65 @@ TEST(DeterminismTest, EpisodeDoesNotDependOnWhatRanBefore) {
   for (std::size_t k = 0; k < a.nces.size(); ++k) EXPECT_EQ(a.nces[k].p, b.nces[k].p);
 }
 
-TEST(DeterminismTest, VectorEnvStartsTheSameEpisodesAsSingleRunsAndAutoResets) {
+// Every environment of a VectorEnv, stepped with the straight controller's commands, is in the
+// same state after every step as a single episode stepped alone with the same commands, and
+// after its auto-reset it is episode e + 3k, as if that episode had been reset alone.
+void ExpectSameState(const EpisodeState& a, const EpisodeState& b, int e, int k) {
+  ASSERT_EQ(a.episode, b.episode) << "env " << e << " step " << k;
+  ASSERT_EQ(a.t, b.t) << "env " << e << " step " << k;
+  ASSERT_EQ(a.done, b.done) << "env " << e << " step " << k;
+  ASSERT_EQ(a.uavs.size(), b.uavs.size());
+  for (std::size_t i = 0; i < a.uavs.size(); ++i) {
+    ASSERT_EQ(a.uavs[i].p, b.uavs[i].p) << "env " << e << " step " << k << " uav " << i;
+    ASSERT_EQ(a.uavs[i].v, b.uavs[i].v) << "env " << e << " step " << k << " uav " << i;
+    ASSERT_EQ(a.uavs[i].status, b.uavs[i].status) << "env " << e << " step " << k << " uav " << i;
+    ASSERT_EQ(a.uavs[i].episode_reward, b.uavs[i].episode_reward) << "env " << e << " uav " << i;
+    ASSERT_EQ(a.uavs[i].mission.destination, b.uavs[i].mission.destination);
+  }
+  ASSERT_EQ(a.nces.size(), b.nces.size());
+  for (std::size_t j = 0; j < a.nces.size(); ++j) {
+    ASSERT_EQ(a.nces[j].p, b.nces[j].p) << "env " << e << " step " << k << " nce " << j;
+  }
+}
+
+TEST(DeterminismTest, VectorEnvPlaysTheSameEpisodesAsSingleRunsAcrossAutoResets) {
   const Model model = testing::PaperModel();
-  VectorEnv venv(model, 21, 3);
-  for (int e = 0; e < 3; ++e) {
-    EpisodeState single;
-    ResetEpisode(model, 21, e, &single);
-    for (std::size_t i = 0; i < single.uavs.size(); ++i) {
-      EXPECT_EQ(venv.state(e).uavs[i].p, single.uavs[i].p);
+  const int n = 3;
+  VectorEnv venv(model, 21, n);
+  planners::StraightController straight;
+  std::vector<EpisodeState> single(n);
+  for (int e = 0; e < n; ++e) {
+    ResetEpisode(model, 21, e, &single[e]);
+    ExpectSameState(venv.state(e), single[e], e, 0);
+  }
+  StepResult result;
+  int resets = 0;
+  for (int k = 1; k <= 600; ++k) {
+    for (int e = 0; e < n; ++e) {
+      std::vector<Vec3>& a = venv.actions()[e];
+      for (Vec3& x : a) x.setZero();
+      straight.Act(model, single[e], nullptr, &a);
+    }
+    const std::vector<std::vector<Vec3>> commands = venv.actions();
+    venv.Step();
+    for (int e = 0; e < n; ++e) {
+      Step(model, commands[e], &single[e], &result);
+      if (single[e].done) {  // the vector env has already moved on to its next episode
+        ASSERT_TRUE(venv.result(e).done) << "env " << e << " step " << k;
+        ResetEpisode(model, 21, single[e].episode + n, &single[e]);
+        ++resets;
+      }
+      ExpectSameState(venv.state(e), single[e], e, k);
     }
   }
-  // After enough steps every env has been reset at least once onto episode e + 3.
-  for (int k = 0; k < 501; ++k) venv.Step();
-  for (int e = 0; e < 3; ++e) EXPECT_EQ(venv.state(e).episode % 3, e);
-  EXPECT_GE(venv.episodes_done(), 3);
+  EXPECT_GE(resets, n);  // every environment went through an auto-reset
+  EXPECT_EQ(venv.episodes_done(), resets);
 }
 
 TEST(DeterminismTest, RecordedTrajectoriesAreByteIdentical) {
   const Model model = testing::PaperModel();
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("vp_det_test." + std::to_string(::getpid()));  // parallel ctest runs
-  std::filesystem::remove_all(dir);
+  const testing::ScopedTempDir temp("determinism");
+  const auto& dir = temp.path();
   std::string contents[2];
   for (int run = 0; run < 2; ++run) {
     const auto d = dir / std::to_string(run);

@@ -2,6 +2,7 @@
 
 #include "core/base/config_reader.h"
 #include "core/scenario.h"
+#include "tests/temp_dir.h"
 
 #include <gtest/gtest.h>
 
@@ -15,9 +16,8 @@ namespace {
 class ScenarioFileTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("vp_scenario_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    std::filesystem::create_directories(dir_);
+    dir_ = testing::MakeTempDir(std::string("scenario_") +
+                                ::testing::UnitTest::GetInstance()->current_test_info()->name());
     std::filesystem::copy_file("data/vertiport.yaml", dir_ / "vertiport.yaml",
                                std::filesystem::copy_options::overwrite_existing);
   }

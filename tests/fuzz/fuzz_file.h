@@ -9,14 +9,15 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
 namespace vp::fuzz {
 
 inline std::string WriteInput(const std::uint8_t* data, std::size_t size, const char* suffix) {
-  static const std::string path =
-      "/tmp/vp_fuzz_" + std::to_string(::getpid()) + suffix;
+  static const std::string path = (std::filesystem::temp_directory_path() /
+                                   ("vp_fuzz_" + std::to_string(::getpid()) + suffix)).string();
   std::ofstream(path, std::ios::binary | std::ios::trunc)
       .write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
   return path;

@@ -7,6 +7,7 @@
 #include "learning/policy_net.h"
 #include "learning/ppo.h"
 #include "learning/trainer.h"
+#include "tests/temp_dir.h"
 
 #include <gtest/gtest.h>
 
@@ -179,10 +180,8 @@ TEST(PpoLossTest, ClippedObjectiveOnATinyBatch) {
 class TempDir : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("vp_learning_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = core::testing::MakeTempDir(
+        std::string("learning_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
   }
   void TearDown() override { fs::remove_all(dir_); }
   std::string Path(const std::string& name) const { return (dir_ / name).string(); }

@@ -4,6 +4,7 @@
 #include "core/base/config_reader.h"
 #include "core/runner.h"
 #include "planners/controller_factory.h"
+#include "tests/temp_dir.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -16,8 +17,8 @@ namespace vp::planners {
 namespace {
 
 std::string Write(const std::string& name, const std::string& text) {
-  const std::string path = (std::filesystem::temp_directory_path() /
-                            ("vp_replay_" + std::to_string(::getpid()) + "_" + name)).string();
+  static const core::testing::ScopedTempDir dir("replay");  // removed at exit
+  const std::string path = dir.File(name);
   std::ofstream(path) << text;
   return path;
 }

@@ -9,6 +9,7 @@
 #include "planners/safety/safety_layer.h"
 #include "planners/safety/safety_spec.h"
 #include "tests/core/test_world.h"
+#include "tests/temp_dir.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -58,7 +59,8 @@ std::string ReadFile(const fs::path& path) {
 }
 
 fs::path FreshDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("vp_interventions_" + name);
+  static const core::testing::ScopedTempDir root("interventions");  // removed at exit
+  const fs::path dir = root.path() / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

@@ -3,6 +3,7 @@
 
 #include "core/base/config_reader.h"
 #include "planners/safety/safety_spec.h"
+#include "tests/temp_dir.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -75,7 +76,8 @@ TEST(SafetySpec, BadSpecsNameTheKeyAndTheValue) {
 }
 
 TEST(SafetySpec, AYamlFileEqualsTheSameKeysOnTheCommandLine) {
-  const std::string path = ::testing::TempDir() + "safety_spec_test_layer.yaml";
+  const core::testing::ScopedTempDir dir("safety_spec");
+  const std::string path = dir.File("layer.yaml");
   std::ofstream(path) << "mode: cbf\ngamma: 0.4\nbraking_decel: 0.8\nsensing_range: 1.5\n";
   const nlohmann::json from_file = SafetyParamsJson(*ParseSafetySpec(path));
   const nlohmann::json from_line =
