@@ -58,13 +58,14 @@ TEST(OmplControllerTest, NonPositiveBudgetsAreRejectedWithTheFieldAndValue) {
   EXPECT_NE(result.message.find("must be > 0"), std::string::npos) << result.message;
 }
 
-TEST(OmplControllerTest, UnreachableGoalsFailWithinTheBudget) {
+TEST(OmplControllerTest, UnreachableGoalsFailAtTheIterationCap) {
   const core::Model model = core::testing::PaperModel();
   KinodynamicPlanner planner(model, OmplConfig{});
   PlanRequest r;
   r.p = Vec3(-3.0, 3.0, 3.0);
   r.mission.start = r.p;
-  r.time_budget_s = 0.05;
+  r.max_iterations = 2000;
+  r.time_budget_s = 600.0;  // not binding: the cap is, so the outcome does not depend on the machine
 
   // Inside the spine: rejected up front, naming the component.
   r.mission.destination = Vec3(0.0, 0.0, 0.8);
@@ -73,7 +74,7 @@ TEST(OmplControllerTest, UnreachableGoalsFailWithinTheBudget) {
   EXPECT_NE(result.message.find("spine"), std::string::npos) << result.message;
 
   // A free destination walled in by a static sphere (a parked NCE) that covers it: no
-  // solution, and the planner stops at its budget.
+  // solution, and the planner stops at its iteration cap.
   r.mission.destination = Vec3(3.0, 3.0, 3.0);
   MovingSphere wall;
   wall.p0 = Vec3(3.0, 3.0, 3.3);
@@ -84,7 +85,7 @@ TEST(OmplControllerTest, UnreachableGoalsFailWithinTheBudget) {
   EXPECT_FALSE(result.solved());
   EXPECT_TRUE(result.status == PlanStatus::kApproximate || result.status == PlanStatus::kNoSolution)
       << ToString(result.status);
-  EXPECT_LT(result.time_s, 0.5);
+  EXPECT_EQ(result.iterations, r.max_iterations + 1);  // the check that ended the loop counts
 
   // A start already in collision.
   r.obstacles.spheres.clear();
@@ -136,11 +137,13 @@ TEST(OmplControllerTest, IterationCappedRunsRepeatExactly) {
   }
 }
 
-TEST(OmplControllerTest, ShortSstRunOnThePaperScenario) {
+TEST(OmplControllerTest, IterationCappedSstFliesThreePaperEpisodesWithoutStructureHits) {
+  // Iteration-capped (budgets not binding), so the outcome does not depend on the machine.
   const core::Model model = core::testing::PaperModel();
-  std::unique_ptr<core::Controller> controller = MakeClassicalController("ompl:SST", model);
+  const std::string name = "ompl:SST,max_iterations=3000,time_budget_s=600,initial_time_budget_s=600";
+  std::unique_ptr<core::Controller> controller = MakeClassicalController(name, model);
   ASSERT_NE(controller, nullptr);
-  EXPECT_EQ(controller->name(), "ompl:SST");
+  EXPECT_EQ(controller->name(), name);
   core::RunOptions options;
   options.episodes = 3;
   options.seed = 1;

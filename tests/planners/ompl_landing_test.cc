@@ -41,7 +41,7 @@ Tally LandOneHundredTimes(const std::string& planner_name) {
   r.mission.pad = pad;
   r.mission.destination = pads[pad].landing_point;
   r.max_steps = 400;
-  r.time_budget_s = 2.0;
+  r.time_budget_s = 600.0;  // not binding, also under sanitizers: the iteration cap is
   r.max_iterations = 30000;
 
   Tally tally;

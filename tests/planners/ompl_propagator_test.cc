@@ -66,7 +66,8 @@ TEST(OmplPropagatorTest, PlannedTrajectoryIsFlownExactlyBySimulator) {
   r.mission.pad = 0;
   r.mission.destination = model.structure().pads()[0].landing_point;
   r.seed = 3;
-  r.time_budget_s = 1.0;
+  r.max_iterations = 30000;  // the cap, not the wall clock, limits the search
+  r.time_budget_s = 600.0;
   const PlanResult plan = planner.Plan(r);
   ASSERT_TRUE(plan.solved()) << plan.message;
   s.uavs[0].p = r.p;
