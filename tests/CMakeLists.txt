@@ -38,6 +38,22 @@ endif()
 # module (no pybind11 at configure time) they report "vertiport Python module not built" and
 # CTest lists them as skipped.
 if(VP_BUILD_PYTHON AND Python_EXECUTABLE)
+  set(vp_python_env "VP_PYTHON_DIR=${CMAKE_BINARY_DIR}/python;VP_VERTIPORT_BIN=$<TARGET_FILE:vertiport>;PYTHONDONTWRITEBYTECODE=1")
+  if(VP_SANITIZE)
+    # The module is ASan-built, Debian's interpreter is not: the ASan runtime must be loaded
+    # first, so it is preloaded (the module's own binding code stays checked), with libstdc++,
+    # which the interpreter does not link: without it ASan cannot intercept __cxa_throw and
+    # aborts at the first C++ exception. Leak checking is off here, since the interpreter keeps
+    # its objects until exit by design; the C++ tests check our code for leaks.
+    foreach(lib libasan.so libstdc++.so.6)
+      execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=${lib}
+                      OUTPUT_VARIABLE path OUTPUT_STRIP_TRAILING_WHITESPACE)
+      list(APPEND vp_preload ${path})
+    endforeach()
+    list(JOIN vp_preload " " vp_preload)
+    list(APPEND vp_python_env "LD_PRELOAD=${vp_preload}"
+         "ASAN_OPTIONS=halt_on_error=1:detect_leaks=0:detect_stack_use_after_return=0")
+  endif()
   file(GLOB python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
   foreach(test_file ${python_tests})
     get_filename_component(name ${test_file} NAME_WE)
@@ -45,7 +61,7 @@ if(VP_BUILD_PYTHON AND Python_EXECUTABLE)
       COMMAND ${Python_EXECUTABLE} -m pytest -q -rs -p no:cacheprovider ${test_file}
       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
     set_tests_properties(python_${name} PROPERTIES
-      ENVIRONMENT "VP_PYTHON_DIR=${CMAKE_BINARY_DIR}/python;VP_VERTIPORT_BIN=$<TARGET_FILE:vertiport>;PYTHONDONTWRITEBYTECODE=1"
+      ENVIRONMENT "${vp_python_env}"
       SKIP_REGULAR_EXPRESSION "vertiport Python module not built")
   endforeach()
 endif()
