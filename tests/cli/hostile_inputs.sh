@@ -179,6 +179,12 @@ if [ "$n" -eq 1 ]; then held[$current]=$((held[$current] + 1)); else fail "stale
 ran[$current]=$((ran[$current] + 1))
 if grep -q '"episodes": 1' "$work/own/summary.json" && [ "$(wc -l <"$work/own/episodes.csv")" -eq 3 ]; then
   held[$current]=$((held[$current] + 1)); else fail "summary/episodes.csv not of the second run"; fi
+# Values too long for any fixed buffer (rewards near -1e302 print 300 digits): rows stay whole.
+sed 's/^name: small$/name: small\nreward: {step: -1e300}/' "$small" >"$work/huge.yaml"
+expect_ok "$bin" run --scenario "$work/huge.yaml" --controller straight --episodes 2 --seed 1 --out "$work/huge"
+ran[$current]=$((ran[$current] + 1))
+if [ "$(wc -l <"$work/huge/episodes.csv")" -eq 5 ] && awk -F, 'NF != 9 || (NR > 1 && length($9) < 300) { bad = 1 } END { exit bad }' "$work/huge/episodes.csv"; then
+  held[$current]=$((held[$current] + 1)); else fail "episodes.csv rows with huge rewards not whole"; fi
 expect_code 1 "$bin" geometry-distances < <(printf '1 0 2\n')
 expect_code 1 "$bin" validate-geometry --samples 100
 mkdir -p "$work/rep"; echo '{"controller": "x"}' >"$work/rep/summary.json"
