@@ -428,6 +428,33 @@ class Seeded final : public P, public Reseedable {
   void Reseed(std::uint32_t seed) override { this->rng_.setLocalSeed(seed); }
 };
 
+/// OMPL 1.5's SST::freeMemory() (run by clear() and ~SST) deletes its witnesses without freeing
+/// the state and control that each one's Motion(si) constructor allocated: about a thousand
+/// leaked per plan, which LeakSanitizer reports and a long `run` accumulates. This frees them
+/// first; SST reads a witness's own state nowhere else (its distances use the representative's).
+class WitnessFreeingSst : public oc::SST {
+ public:
+  using oc::SST::SST;
+  ~WitnessFreeingSst() override { FreeWitnessStates(); }
+  void clear() override {
+    FreeWitnessStates();
+    oc::SST::clear();
+  }
+
+ private:
+  void FreeWitnessStates() {
+    if (!witnesses_) return;
+    std::vector<Motion*> witnesses;
+    witnesses_->list(witnesses);
+    for (Motion* w : witnesses) {
+      if (w->state_) si_->freeState(w->state_);
+      if (w->control_) siC_->freeControl(w->control_);
+      w->state_ = nullptr;
+      w->control_ = nullptr;
+    }
+  }
+};
+
 }  // namespace
 
 std::uint32_t QueryContext::NextSeed() {
@@ -477,7 +504,7 @@ ob::PlannerPtr MakePlanner(const oc::SpaceInformationPtr& si, const OmplConfig& 
     return p;
   }
   if (name == "SST") {
-    auto p = std::make_shared<Seeded<oc::SST>>(si, seed);
+    auto p = std::make_shared<Seeded<WitnessFreeingSst>>(si, seed);
     p->setGoalBias(config.goal_bias);
     p->setSelectionRadius(config.sst_selection_radius);
     p->setPruningRadius(config.sst_pruning_radius);
