@@ -116,7 +116,9 @@ def fig5(curves_dir, staging):
                 label=name)
     ax.set_xlabel("environment steps")
     ax.set_ylabel("mean episode reward (sum over UAVs)")
-    ax.set_title("Fig. 5: learning curves (cloning + DAgger + PPO)")
+    # The early dip (boundary exits, -100 per step outside) is 3 orders below the plateau.
+    ax.set_yscale("symlog", linthresh=1000)
+    ax.set_title("Fig. 5: learning curves (data/policies/*_learning_curve.csv)")
     ax.grid(alpha=0.3)
     ax.legend()
     save(fig, staging, "fig5_learning_curves")
