@@ -91,6 +91,13 @@ if(TARGET vertiport)
                      mpi ${MPIEXEC_EXECUTABLE}
              WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
     set_tests_properties(bench_mpi_test PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+    if(VP_SANITIZE)
+      # Open MPI's runtime keeps what MPI_Init allocates (in its dlopen'ed components, whose
+      # frames LSan cannot name after unloading) until exit, so leak checking is off for the
+      # ranks; the same bench code runs leak-checked in one process in bench_cli_test.
+      set_tests_properties(bench_mpi_test PROPERTIES ENVIRONMENT
+        "ASAN_OPTIONS=halt_on_error=1:detect_leaks=0:detect_stack_use_after_return=0")
+    endif()
   endif()
   add_test(NAME cli_hostile_inputs
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile_inputs.sh $<TARGET_FILE:vertiport>
