@@ -762,9 +762,8 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
     if (config.normalize_returns) {
       ScaleRewardsByReturnSpread(config.gamma, config.reward_clip, &st.return_moments, &r);
     }
-    const std::vector<float> no_bootstrap(r.size(), 0.0f);
     ComputeGae(r.reward, r.value, r.done, r.next, config.gamma, config.gae_lambda, &r.advantage,
-               &r.returns, config.bootstrap_timeouts ? &r.bootstrap : &no_bootstrap);
+               &r.returns, config.bootstrap_timeouts ? &r.bootstrap : nullptr);
     const double explained_variance = ExplainedVariance(r.value, r.returns);
 
     // Learning rate: constant, or linear from learning_rate down to lr_final_fraction of it
