@@ -4,7 +4,7 @@
 // `mpirun -np N` the ranks share the episode blocks and rank 0 writes the same files.
 
 #include "apps/bench/bench.h"
-#include "apps/bench/ranks.h"
+#include "apps/ranks/ranks.h"
 #include "apps/bench/suite.h"
 #include "apps/command.h"
 #include "apps/controller_factory.h"
@@ -46,7 +46,7 @@ void CheckControllers(const bench::Suite& suite) {
 }
 
 int Bench(const BenchArgs& args) {
-  bench::Ranks ranks;
+  ranks::Ranks ranks;
   // Setup on every rank (the suite), the output directory on rank 0; all ranks then agree
   // whether to go on, so that a bad suite never leaves a rank waiting for the others.
   std::unique_ptr<bench::Suite> suite;

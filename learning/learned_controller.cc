@@ -85,7 +85,7 @@ std::unique_ptr<core::Controller> MakeLearnedController(const std::string& name,
   } else {
     return nullptr;
   }
-  torch::set_num_threads(threads);
+  SetComputeThreads(threads);
   PolicyNet net = LoadPolicy(name.substr(colon + 1), &expected);
   return std::make_unique<LearnedController>(name, std::move(net));
 }

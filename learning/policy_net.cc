@@ -4,6 +4,8 @@
 #include "core/base/config_reader.h"
 #include "core/base/crc32.h"
 
+#include <dlfcn.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -296,6 +298,13 @@ torch::Tensor PolicyNetImpl::Features(const ObsBatch& batch) {
 std::pair<torch::Tensor, torch::Tensor> PolicyNetImpl::Forward(const ObsBatch& batch) {
   const torch::Tensor x = Features(batch);
   return {actor_->forward(x), critic_->forward(x).squeeze(1)};
+}
+
+void SetComputeThreads(int threads) {
+  torch::set_num_threads(threads);
+  // Looked up at run time: Debian's BLAS alternative may be another library.
+  using SetThreads = void (*)(int);
+  if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(threads);
 }
 
 torch::Tensor GaussianLogProb(const torch::Tensor& u, const torch::Tensor& mean,

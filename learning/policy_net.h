@@ -85,6 +85,11 @@ void SavePolicy(PolicyNet& net, const std::string& path);
 /// kind than `expected` (unless null) or built for other observation sizes.
 PolicyNet LoadPolicy(const std::string& path, const EncoderKind* expected);
 
+/// Sets LibTorch's intra-op threads and, when the BLAS is OpenBLAS, its own thread count: an
+/// OpenBLAS that keeps one thread per core splits some products differently, so the same seed
+/// would give other bits in one process than under mpirun (which binds a rank to one core).
+void SetComputeThreads(int threads);
+
 /// Diagonal Gaussian log-density of u under N(mean, exp(log_std)^2), summed over the 3 axes.
 torch::Tensor GaussianLogProb(const torch::Tensor& u, const torch::Tensor& mean,
                               const torch::Tensor& log_std);

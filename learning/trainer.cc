@@ -17,6 +17,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -394,6 +395,7 @@ struct TrainerState {
   std::int64_t env_steps = 0, agent_steps = 0;
   double wall_time_s = 0.0;
   RunningMoments return_moments;  // for ScaleRewardsByReturnSpread
+  int dagger_rounds = 0;          // DAgger rounds flown (warm start and DaggerIterate)
   std::vector<CurveRow> curve;
 };
 
@@ -411,12 +413,7 @@ void WriteCurve(const std::string& path, const std::vector<CurveRow>& curve) {
   io::WriteFileAtomically(path, out.str());
 }
 
-// A checkpoint is a directory OUT/checkpoints/<iteration>/ (model.pt, optimizer.pt,
-// critic_optimizer.pt, state.json) and the manifest OUT/checkpoint.json, written last, that
-// names it with every file's size and CRC-32. Each file is written and fsynced before the
-// directory is renamed into place and the manifest renamed over the old one; older directories
-// are deleted only after that. A kill at any instruction leaves the manifest pointing at a
-// complete directory (the new or the previous one); every failed write throws.
+// The files of a checkpoint directory (see SaveCheckpoint).
 const char* const kCheckpointFiles[] = {"model.pt", "optimizer.pt", "critic_optimizer.pt", "state.json"};
 
 template <typename T>
@@ -453,17 +450,23 @@ std::string StateJson(const core::Rng& rng, const TrainerState& st) {
   }
   j["curve"] = curve;
   // Exact doubles: a resumed run scales rewards exactly as the uninterrupted one.
+  j["dagger_rounds"] = st.dagger_rounds;
   j["return_moments"] = {io::Format("%a", st.return_moments.mean), io::Format("%a", st.return_moments.var),
                          io::Format("%a", st.return_moments.count)};
   return j.dump() + "\n";
 }
 
-void SaveCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& opt,
-                    torch::optim::Adam& critic_opt, const core::Rng& rng, const TrainerState& st) {
-  const std::string contents[] = {Serialize(net), Serialize(opt), Serialize(critic_opt),
-                                  StateJson(rng, st)};
+
+// A checkpoint is a directory OUT/checkpoints/<iteration>/ holding the trainer's files and the
+// manifest OUT/checkpoint.json, written last, that names it with every file's size and CRC-32.
+// Each file is written and fsynced before the directory is renamed into place and the manifest
+// renamed over the old one; older directories are deleted only after that. A kill at any
+// instruction leaves the manifest pointing at a complete directory (the new or the previous
+// one); every failed write throws.
+void SaveCheckpoint(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& files,
+                    int iteration) {
   const fs::path root = fs::path(dir) / "checkpoints";
-  const std::string name = io::Format("%08d", st.iteration);
+  const std::string name = io::Format("%08d", iteration);
   const fs::path final_dir = root / name;
   const fs::path tmp = root / (name + ".tmp." + std::to_string(::getpid()));
   fs::create_directories(root);
@@ -472,12 +475,11 @@ void SaveCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& 
   nlohmann::json manifest;
   manifest["format"] = 1;
   manifest["directory"] = "checkpoints/" + name;
-  manifest["iteration"] = st.iteration;
+  manifest["iteration"] = iteration;
   try {
-    for (int k = 0; k < 4; ++k) {
-      WriteDurably(tmp / kCheckpointFiles[k], contents[k]);
-      manifest["files"][kCheckpointFiles[k]] = {{"bytes", contents[k].size()},
-                                                {"crc32", io::Crc32(contents[k])}};
+    for (const auto& [file, bytes] : files) {
+      WriteDurably(tmp / file, bytes);
+      manifest["files"][file] = {{"bytes", bytes.size()}, {"crc32", io::Crc32(bytes)}};
     }
   } catch (...) {
     std::error_code ec;
@@ -495,14 +497,14 @@ void SaveCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& 
   }
 }
 
-// Reads and checks the checkpoint the manifest names; false if there is no manifest. A
-// manifest or checkpoint that does not check out is bad input: ConfigError naming the file.
-bool LoadCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& opt,
-                    torch::optim::Adam& critic_opt, core::Rng* rng, TrainerState* st) {
+// The files of the checkpoint the manifest names, each checked against its size and CRC-32;
+// empty if there is no manifest. A manifest or file that does not check out is bad input:
+// ConfigError naming the file.
+std::vector<std::pair<std::string, std::string>> ReadCheckpoint(const std::string& dir, std::string* where) {
   const std::string manifest_path = (fs::path(dir) / "checkpoint.json").string();
-  if (!fs::exists(manifest_path)) return false;
-  auto fail = [](const std::string& where, const std::string& what) {
-    throw io::ConfigError(where + ": " + what);
+  if (!fs::exists(manifest_path)) return {};
+  auto fail = [](const std::string& at, const std::string& what) {
+    throw io::ConfigError(at + ": " + what);
   };
   nlohmann::json manifest;
   {
@@ -518,36 +520,53 @@ bool LoadCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& 
   if (sub.rfind("checkpoints/", 0) != 0 || sub.find("..") != std::string::npos) {
     fail(manifest_path, "directory: value '" + sub + "' is not under checkpoints/");
   }
-  std::string bytes[4];
-  for (int k = 0; k < 4; ++k) {
-    const fs::path file = fs::path(dir) / sub / kCheckpointFiles[k];
-    const auto& entry = manifest["files"][kCheckpointFiles[k]];
+  std::vector<std::pair<std::string, std::string>> files;
+  for (const char* name : kCheckpointFiles) {
+    const fs::path file = fs::path(dir) / sub / name;
+    const auto& entry = manifest["files"][name];
     if (!entry.is_object() || !entry.contains("bytes") || !entry["bytes"].is_number_unsigned() ||
         !entry.contains("crc32") || !entry["crc32"].is_number_unsigned()) {
-      fail(manifest_path, std::string("files.") + kCheckpointFiles[k] + ": missing size or CRC");
+      fail(manifest_path, std::string("files.") + name + ": missing size or CRC");
     }
     std::ifstream in(file, std::ios::binary);
     if (!in) fail(file.string(), "checkpoint file: missing");
-    bytes[k].assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    if (bytes[k].size() != entry["bytes"].get<std::uint64_t>() ||
-        io::Crc32(bytes[k]) != entry["crc32"].get<std::uint64_t>()) {
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (bytes.size() != entry["bytes"].get<std::uint64_t>() ||
+        io::Crc32(bytes) != entry["crc32"].get<std::uint64_t>()) {
       fail(file.string(), "checkpoint file: size or CRC-32 differs from " + manifest_path +
                               " (corrupt checkpoint)");
     }
+    files.emplace_back(name, std::move(bytes));
   }
+  *where = (fs::path(dir) / sub).string();
+  return files;
+}
+
+void RestoreState(const std::vector<std::pair<std::string, std::string>>& files, const std::string& where,
+                  PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& critic_opt,
+                  core::Rng* rng, TrainerState* st) {
+  auto fail = [](const std::string& at, const std::string& what) {
+    throw io::ConfigError(at + ": " + what);
+  };
+  auto find = [&](const char* name) -> const std::string& {
+    for (const auto& f : files) {
+      if (f.first == name) return f.second;
+    }
+    throw io::ConfigError(where + ": checkpoint: file " + name + " missing");
+  };
   try {
-    std::istringstream model(bytes[0]), optimizer(bytes[1]), critic(bytes[2]);
+    std::istringstream model(find("model.pt")), optimizer(find("optimizer.pt")),
+        critic(find("critic_optimizer.pt"));
     torch::load(net, model);
     torch::load(opt, optimizer);
     torch::load(critic_opt, critic);
   } catch (const c10::Error& e) {
     const std::string what = e.what_without_backtrace();
-    fail((fs::path(dir) / sub).string(),
-         "checkpoint: does not match this training config (" + what.substr(0, what.find('\n')) + ")");
+    fail(where, "checkpoint: does not match this training config (" + what.substr(0, what.find('\n')) + ")");
   }
-  const std::string state_path = (fs::path(dir) / sub / "state.json").string();
+  const std::string state_path = where + "/state.json";
   try {
-    const nlohmann::json j = nlohmann::json::parse(bytes[3]);
+    const nlohmann::json j = nlohmann::json::parse(find("state.json"));
     st->iteration = j.at("iteration").get<int>();
     st->env_steps = j.at("env_steps").get<std::int64_t>();
     st->agent_steps = j.at("agent_steps").get<std::int64_t>();
@@ -569,6 +588,7 @@ bool LoadCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& 
       c.wall_time_s = r.at(12).get<double>();
       st->curve.push_back(c);
     }
+    st->dagger_rounds = j.value("dagger_rounds", 0);
     const auto& m = j.at("return_moments");
     st->return_moments.mean = std::strtod(m.at(0).get<std::string>().c_str(), nullptr);
     st->return_moments.var = std::strtod(m.at(1).get<std::string>().c_str(), nullptr);
@@ -576,8 +596,71 @@ bool LoadCheckpoint(const std::string& dir, PolicyNet& net, torch::optim::Adam& 
   } catch (const std::exception& e) {
     fail(state_path, std::string("state: malformed (") + e.what() + ")");
   }
-  return true;
 }
+
+// Appends the samples of `more` to `data`.
+void AppendDemoSet(const DemoSet& more, DemoSet* data) {
+  if (data->obs.entity_offset.empty()) data->obs.Clear();
+  const int base = static_cast<int>(data->obs.entities.size() / core::kEntityFeatures);
+  data->obs.agent_uav.insert(data->obs.agent_uav.end(), more.obs.agent_uav.begin(), more.obs.agent_uav.end());
+  data->obs.ego.insert(data->obs.ego.end(), more.obs.ego.begin(), more.obs.ego.end());
+  data->obs.entities.insert(data->obs.entities.end(), more.obs.entities.begin(), more.obs.entities.end());
+  for (int a = 0; a < more.obs.num_agents; ++a) data->obs.entity_offset.push_back(base + more.obs.entity_offset[a + 1]);
+  data->obs.num_agents += more.obs.num_agents;
+  data->actions.insert(data->actions.end(), more.actions.begin(), more.actions.end());
+}
+
+// The DAgger data kept between rounds, as a checkpoint file.
+template <typename T>
+void PutVector(std::string* out, const std::vector<T>& v) {
+  const std::uint64_t n = v.size();
+  out->append(reinterpret_cast<const char*>(&n), sizeof(n));
+  out->append(reinterpret_cast<const char*>(v.data()), n * sizeof(T));
+}
+
+template <typename T>
+std::vector<T> GetVector(const std::string& b, std::size_t* at) {
+  std::uint64_t n = 0;
+  if (b.size() - *at < sizeof(n)) throw std::runtime_error("truncated");
+  std::memcpy(&n, b.data() + *at, sizeof(n));
+  *at += sizeof(n);
+  if (n > (b.size() - *at) / sizeof(T)) throw std::runtime_error("truncated");
+  std::vector<T> v(n);
+  std::memcpy(v.data(), b.data() + *at, n * sizeof(T));
+  *at += n * sizeof(T);
+  return v;
+}
+
+std::string SerializeDemoSet(const DemoSet& d) {
+  std::string out = "VPDAGGR1";
+  PutVector(&out, d.obs.agent_uav);
+  PutVector(&out, d.obs.ego);
+  PutVector(&out, d.obs.entity_offset);
+  PutVector(&out, d.obs.entities);
+  PutVector(&out, d.actions);
+  return out;
+}
+
+DemoSet ParseDemoSet(const std::string& b) {
+  if (b.compare(0, 8, "VPDAGGR1") != 0) throw std::runtime_error("not a DAgger data file");
+  std::size_t at = 8;
+  DemoSet d;
+  d.obs.agent_uav = GetVector<int>(b, &at);
+  d.obs.ego = GetVector<float>(b, &at);
+  d.obs.entity_offset = GetVector<int>(b, &at);
+  d.obs.entities = GetVector<float>(b, &at);
+  d.actions = GetVector<float>(b, &at);
+  d.obs.num_agents = static_cast<int>(d.obs.agent_uav.size());
+  const std::size_t n = d.obs.agent_uav.size();
+  bool ok = at == b.size() && d.obs.ego.size() == n * core::kEgoFeatures && d.actions.size() == 3 * n &&
+            d.obs.entity_offset.size() == n + 1 && d.obs.entity_offset.front() == 0 &&
+            std::size_t(d.obs.entity_offset.back()) * core::kEntityFeatures == d.obs.entities.size();
+  for (std::size_t a = 0; ok && a < n; ++a) ok = d.obs.entity_offset[a] <= d.obs.entity_offset[a + 1];
+  if (!ok) throw std::runtime_error("inconsistent sizes");
+  return d;
+}
+
+constexpr const char* kDaggerDataFile = "dagger_data.bin";
 
 }  // namespace
 
@@ -658,11 +741,355 @@ TrainConfig LoadTrainConfig(const std::string& path) {
   return c;
 }
 
+struct LocalTrainer::Impl {
+  Impl(const TrainConfig& c, std::vector<TrainWorld> w, std::uint64_t seed)
+      : config(c),
+        worlds(std::move(w)),
+        net((SetComputeThreads(c.threads), torch::manual_seed(seed), PolicyNet(MakeNetConfig(c)))),
+        opt(net->parameters(), torch::optim::AdamOptions(c.learning_rate).betas({c.adam_beta1, c.adam_beta2})),
+        critic_opt(net->critic_parameters(),
+                   torch::optim::AdamOptions(c.learning_rate).betas({c.adam_beta1, c.adam_beta2})),
+        rng(core::DeriveSeed(seed, 0x7121A1)),
+        t0(Clock::now()) {}
+
+  // Fine-tuning: every parameter and buffer (input statistics included) of a trained policy.
+  void CopyFrom(const std::string& path) {
+    const EncoderKind kind = net->config().encoder;
+    PolicyNet init = LoadPolicy(path, &kind);
+    const NetConfig& a = init->config();
+    const NetConfig& b = net->config();
+    if (a.hidden1 != b.hidden1 || a.hidden2 != b.hidden2 || a.embedding != b.embedding ||
+        a.nno_k != b.nno_k || a.pooling != b.pooling || a.sensing_range != b.sensing_range) {
+      throw io::ConfigError(path + ": architecture: differs from the training config "
+                            "(hidden sizes, embedding, nno_k, pooling or sensing_range)");
+    }
+    torch::NoGradGuard no_grad;
+    auto src = init->named_parameters();
+    for (auto& p : net->named_parameters()) p.value().copy_(src[p.key()]);
+    auto src_buffers = init->named_buffers();
+    for (auto& b : net->named_buffers()) b.value().copy_(src_buffers[b.key()]);
+    net->log_std.fill_(config.init_log_std);  // the exploration noise is the config's
+  }
+
+  // Warm start: the actor imitates the expert; the value head learns from scratch in PPO.
+  void WarmStart(bool progress) {
+    data.obs.Clear();
+    data.actions.clear();
+    bool any_demos = false;
+    for (const TrainWorld& w : worlds) {
+      if (w.bc_demos.empty()) continue;
+      if (!any_demos) {
+        data = LoadDemoSet(w.bc_demos, net->config().sensing_range);
+      } else {
+        AppendDemoSet(LoadDemoSet(w.bc_demos, net->config().sensing_range), &data);
+      }
+      any_demos = true;
+    }
+    if (any_demos) {
+      const BcReport bc = BehaviourClone(net, data, config, &rng);
+      if (progress) {
+        std::cerr << "behaviour cloning: " << bc.samples << " samples, " << config.bc_epochs
+                  << " epochs, action MSE " << bc.first_loss << " -> " << bc.last_loss << " in "
+                  << bc.wall_time_s << " s\n";
+      }
+    }
+    if (data.obs.entity_offset.empty()) data.obs.Clear();
+    for (int round = 0; round < config.dagger_rounds; ++round) DaggerStep(progress, /*fit_normalizer=*/false);
+  }
+
+  // One DAgger round in every world with an expert, then a refit on all data so far. With
+  // fit_normalizer the input statistics also take in the round's new states (the warm start's
+  // rounds keep those of the demonstrations, which the cloned actor was fitted to).
+  IterationReport DaggerStep(bool progress, bool fit_normalizer) {
+    const int first_new = data.obs.num_agents;
+    const int round = st.dagger_rounds;
+    // The expert's action is taken with probability beta, halved every round.
+    const double beta = std::ldexp(config.dagger_beta, -std::min(round, 1000));
+    IterationReport report;
+    double success = 0.0;
+    int flown = 0;
+    for (const TrainWorld& w : worlds) {
+      const std::size_t before = data.size(), entities = data.obs.entities.size();
+      if (w.expert) {
+        const DaggerReport d = DaggerRound(*w.model, net, w.expert, w.seed,
+                                           1000000 + std::int64_t(round) * config.dagger_episodes,
+                                           config.dagger_episodes, beta, &rng, &data);
+        report.agent_steps += d.samples;
+        success += d.success_rate;
+        ++flown;
+      }
+      const std::size_t n = data.size() - before, e = data.obs.entities.size() - entities;
+      report.experience_bytes.push_back(static_cast<std::int64_t>(
+          n * sizeof(float) * (core::kEgoFeatures + 3) + e * sizeof(float)));
+    }
+    report.success_rate = success / std::max(1, flown);
+    if (fit_normalizer && data.obs.num_agents > first_new) {
+      std::vector<int> rows(data.obs.num_agents - first_new);
+      std::iota(rows.begin(), rows.end(), first_new);
+      net->UpdateNormalizer(MakeBatch(data.obs, rows));
+    }
+    TrainConfig round_config = config;
+    round_config.bc_epochs = config.dagger_epochs;
+    const BcReport bc = BehaviourClone(net, data, round_config, &rng, /*update_normalizer=*/false);
+    ++st.dagger_rounds;
+    if (progress) {
+      std::cerr << "dagger round " << round + 1 << ": beta " << beta << ", policy success "
+                << 100.0 * report.success_rate << " %, " << report.agent_steps << " new samples, "
+                << data.size() << " in all, action MSE " << bc.last_loss << ", "
+                << std::chrono::duration<double>(Clock::now() - t0).count() << " s since start\n";
+    }
+    return report;
+  }
+
+  // One PPO iteration; false if it diverged (nothing is counted then).
+  bool Iterate(std::int64_t schedule_env_steps, PpoStats* update, Rollout* r,
+               std::vector<std::int64_t>* experience_bytes = nullptr) {
+    for (const TrainWorld& w : worlds) {
+      const std::size_t samples = r->size(), entities = r->obs.entities.size();
+      CollectRollout(*w.model, net, w.seed,
+                     static_cast<std::int64_t>(st.iteration) * config.episodes_per_iteration,
+                     config.episodes_per_iteration, &rng, r, &phase_times);
+      if (experience_bytes) {
+        // Per sample: ego features, action (3), reward, done; plus the observed entities.
+        const std::size_t n = r->size() - samples, e = r->obs.entities.size() - entities;
+        experience_bytes->push_back(static_cast<std::int64_t>(
+            n * (sizeof(float) * (core::kEgoFeatures + 3 + 1) + 1) + e * sizeof(float)));
+      }
+    }
+    if (!config.freeze_normalizer) {
+      net->UpdateNormalizer(MakeBatch(r->obs));
+      Reevaluate(net, r);  // old log-probabilities and values under the new statistics
+    }
+    for (float& x : r->reward) x *= static_cast<float>(config.reward_scale);
+    if (config.normalize_returns) {
+      ScaleRewardsByReturnSpread(config.gamma, config.reward_clip, &st.return_moments, r);
+    }
+    ComputeGae(r->reward, r->value, r->done, r->next, config.gamma, config.gae_lambda, &r->advantage,
+               &r->returns, config.bootstrap_timeouts ? &r->bootstrap : nullptr);
+    const double explained_variance = ExplainedVariance(r->value, r->returns);
+
+    // Learning rate: constant, or linear from learning_rate down to lr_final_fraction of it
+    // over the --steps budget (CleanRL's anneal_lr, SB3's linear schedule).
+    double lr = config.learning_rate;
+    if (config.lr_schedule == "linear") {
+      const double done = std::min(1.0, double(st.env_steps) / double(schedule_env_steps));
+      lr *= 1.0 - done * (1.0 - config.lr_final_fraction);
+    }
+    for (auto* o : {&opt, &critic_opt}) {
+      for (auto& group : o->param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+    }
+    PpoSettings ppo;
+    ppo.epochs = config.epochs;
+    ppo.minibatch = config.minibatch;
+    ppo.clip = config.clip;
+    ppo.value_coef = config.value_coef;
+    ppo.entropy_coef = config.entropy_coef;
+    ppo.value_clip = config.value_clip;
+    ppo.max_grad_norm = config.max_grad_norm;
+    ppo.target_kl = config.target_kl;
+    ppo.log_std_min = config.log_std_min;
+    ppo.log_std_max = config.log_std_max;
+    ppo.critic_only = st.iteration < config.critic_warmup_iterations;
+    *update = PpoUpdate(net, opt, critic_opt, *r, ppo, &rng, &phase_times);
+    if (update->diverged || !AllFinite(net)) return false;
+
+    ++st.iteration;
+    st.env_steps += r->env_steps;
+    st.agent_steps += static_cast<std::int64_t>(r->size());
+    st.wall_time_s = wall_before + std::chrono::duration<double>(Clock::now() - t0).count();
+    CurveRow row;
+    row.env_steps = st.env_steps;
+    row.agent_steps = st.agent_steps;
+    row.mean_episode_reward =
+        std::accumulate(r->episode_reward.begin(), r->episode_reward.end(), 0.0) / r->episode_reward.size();
+    row.success_rate = double(r->successes) / r->missions;
+    row.collision_rate = double(r->collisions) / r->missions;
+    row.timeout_rate = double(r->timeouts) / r->missions;
+    row.approx_kl = update->approx_kl;
+    row.clip_fraction = update->clip_fraction;
+    row.explained_variance = explained_variance;
+    row.entropy = (net->log_std + 0.5 * std::log(2.0 * M_PI * M_E)).sum().item<double>();
+    row.learning_rate = lr;
+    row.epochs = update->epochs_run;
+    row.wall_time_s = st.wall_time_s;
+    st.curve.push_back(row);
+    return true;
+  }
+
+  std::vector<std::pair<std::string, std::string>> Files() {
+    std::vector<std::pair<std::string, std::string>> files = {{kCheckpointFiles[0], Serialize(net)},
+                                                              {kCheckpointFiles[1], Serialize(opt)},
+                                                              {kCheckpointFiles[2], Serialize(critic_opt)},
+                                                              {kCheckpointFiles[3], StateJson(rng, st)}};
+    if (data.size() > 0) files.emplace_back(kDaggerDataFile, SerializeDemoSet(data));
+    return files;
+  }
+
+  void Restore(const std::vector<std::pair<std::string, std::string>>& files, const std::string& where) {
+    RestoreState(files, where, net, opt, critic_opt, &rng, &st);
+    data = DemoSet();
+    data.obs.Clear();
+    for (const auto& [name, bytes] : files) {
+      if (name != kDaggerDataFile) continue;
+      try {
+        data = ParseDemoSet(bytes);
+      } catch (const std::exception& e) {
+        throw io::ConfigError(where + "/" + kDaggerDataFile + ": DAgger data: malformed (" + e.what() + ")");
+      }
+    }
+    wall_before = st.wall_time_s;
+    t0 = Clock::now();
+  }
+
+  TrainConfig config;
+  std::vector<TrainWorld> worlds;
+  PolicyNet net;
+  torch::optim::Adam opt, critic_opt;
+  core::Rng rng;
+  TrainerState st;
+  DemoSet data;            // demonstrations and DAgger labels so far (kept for DaggerStep)
+  PhaseTimes phase_times;  // of this process's PPO iterations
+  Clock::time_point t0;    // the curve's wall time includes the warm start
+  double wall_before = 0.0;
+};
+
+LocalTrainer::LocalTrainer(const TrainConfig& config, std::vector<TrainWorld> worlds, std::uint64_t seed,
+                           const std::string& init_policy)
+    : impl_(std::make_unique<Impl>(config, std::move(worlds), seed)) {
+  if (!init_policy.empty()) impl_->CopyFrom(init_policy);
+}
+
+LocalTrainer::~LocalTrainer() = default;
+
+void LocalTrainer::WarmStart(bool progress) { impl_->WarmStart(progress); }
+
+IterationReport LocalTrainer::DaggerIterate() {
+  SetComputeThreads(impl_->config.threads);
+  return impl_->DaggerStep(/*progress=*/false, /*fit_normalizer=*/!impl_->config.freeze_normalizer);
+}
+
+IterationReport LocalTrainer::Iterate() {
+  if (impl_->config.lr_schedule != "constant") {
+    throw io::ConfigError("lr_schedule: value '" + impl_->config.lr_schedule +
+                          "' needs a step budget; a stepped trainer supports constant only");
+  }
+  SetComputeThreads(impl_->config.threads);
+  IterationReport report;
+  PpoStats update;
+  Rollout r;
+  report.diverged = !impl_->Iterate(0, &update, &r, &report.experience_bytes);
+  report.env_steps = r.env_steps;
+  report.agent_steps = static_cast<std::int64_t>(r.size());
+  if (r.missions > 0) {
+    report.success_rate = double(r.successes) / r.missions;
+    report.collision_rate = double(r.collisions) / r.missions;
+    report.timeout_rate = double(r.timeouts) / r.missions;
+  }
+  return report;
+}
+
+PolicyParameters LocalTrainer::Parameters() const {
+  PolicyParameters p;
+  for (const auto& t : impl_->net->parameters()) {
+    const torch::Tensor c = t.detach().to(torch::kFloat32).contiguous();
+    p.weights.insert(p.weights.end(), c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+  }
+  auto buffers = impl_->net->named_buffers();
+  auto doubles = [&](const char* name) {
+    const torch::Tensor c = buffers[name].contiguous();
+    return std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
+  };
+  p.ego = {doubles("ego_mean"), doubles("ego_var"), doubles("ego_count").at(0)};
+  p.entities = {doubles("ent_mean"), doubles("ent_var"), doubles("ent_count").at(0)};
+  return p;
+}
+
+void LocalTrainer::SetParameters(const PolicyParameters& p) {
+  torch::NoGradGuard no_grad;
+  std::size_t offset = 0;
+  auto params = impl_->net->parameters();
+  std::size_t total = 0;
+  for (const auto& t : params) total += static_cast<std::size_t>(t.numel());
+  if (p.weights.size() != total) {
+    throw std::invalid_argument("parameters: " + std::to_string(p.weights.size()) + " weights for a net of " +
+                                std::to_string(total));
+  }
+  for (auto& t : params) {
+    const std::int64_t n = t.numel();
+    t.copy_(torch::from_blob(const_cast<float*>(p.weights.data() + offset), t.sizes()));
+    offset += static_cast<std::size_t>(n);
+  }
+  auto buffers = impl_->net->named_buffers();
+  auto put = [&](const char* name, const std::vector<double>& v) {
+    torch::Tensor& b = buffers[name];
+    if (static_cast<std::int64_t>(v.size()) != b.numel()) {
+      throw std::invalid_argument(std::string("parameters: ") + name + " of " + std::to_string(v.size()) +
+                                  " values for " + std::to_string(b.numel()));
+    }
+    b.copy_(torch::from_blob(const_cast<double*>(v.data()), b.sizes(), torch::kFloat64));
+  };
+  put("ego_mean", p.ego.mean);
+  put("ego_var", p.ego.var);
+  put("ego_count", {p.ego.count});
+  put("ent_mean", p.entities.mean);
+  put("ent_var", p.entities.var);
+  put("ent_count", {p.entities.count});
+}
+
+double LocalTrainer::ValidationSuccess(const core::Model& model, std::uint64_t seed, std::int64_t first,
+                                       int count) {
+  torch::NoGradGuard no_grad;
+  SetComputeThreads(impl_->config.threads);
+  PolicyNet& net = impl_->net;
+  const int num_uavs = model.config().num_uavs;
+  core::ObservationOptions options;
+  options.sensing_range = net->config().sensing_range;
+  core::Observation obs;
+  std::vector<core::Vec3> actions(num_uavs);
+  core::StepResult result;
+  std::int64_t missions = 0, successes = 0;
+  for (std::int64_t episode = first; episode < first + count; ++episode) {
+    core::EpisodeState state;
+    core::ResetEpisode(model, seed, episode, &state);
+    while (!state.done) {
+      core::BuildObservation(model, state, &obs, options);
+      for (core::Vec3& a : actions) a.setZero();
+      if (obs.num_agents > 0) {
+        const torch::Tensor mean = net->Forward(MakeBatch(obs)).first.contiguous();
+        const float* m = mean.data_ptr<float>();
+        for (int r = 0; r < obs.num_agents; ++r) {
+          float a[3] = {m[3 * r], m[3 * r + 1], m[3 * r + 2]};
+          Project(a, model.config().a_max);
+          actions[obs.agent_uav[r]] = core::Vec3(a[0], a[1], a[2]);
+        }
+      }
+      core::Step(model, actions, &state, &result);
+    }
+    for (const core::UavState& u : state.uavs) {
+      ++missions;
+      successes += u.status == core::UavStatus::kSuccess;
+    }
+  }
+  return missions > 0 ? double(successes) / missions : 0.0;
+}
+
+std::vector<std::pair<std::string, std::string>> LocalTrainer::SaveState() const { return impl_->Files(); }
+
+void LocalTrainer::LoadState(const std::vector<std::pair<std::string, std::string>>& files,
+                             const std::string& where) {
+  impl_->Restore(files, where);
+}
+
+std::string LocalTrainer::PolicyFileBytes() const { return SerializePolicy(impl_->net); }
+
+int LocalTrainer::iteration() const { return impl_->st.iteration; }
+std::int64_t LocalTrainer::env_steps() const { return impl_->st.env_steps; }
+std::int64_t LocalTrainer::agent_steps() const { return impl_->st.agent_steps; }
+
 TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
   if (request.env_steps <= 0) {
     throw io::ConfigError("--steps: value " + std::to_string(request.env_steps) + " must be > 0");
   }
-  torch::set_num_threads(config.threads);
   const core::Model model = core::Model::Load(request.scenario);
   io::EnsureWritableDirectory(request.out_dir);
   if (!request.resume && !fs::is_empty(request.out_dir)) {
@@ -682,145 +1109,51 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
     throw io::ConfigError(request.out_dir + "/checkpoint: checkpoint: written by an older version "
                           "without a manifest; cannot be verified, start a new run");
   }
-  torch::manual_seed(request.seed);
-  PolicyNet net(MakeNetConfig(config));
-  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(config.learning_rate)
-                                                .betas({config.adam_beta1, config.adam_beta2}));
-  torch::optim::Adam critic_opt(net->critic_parameters(),
-                               torch::optim::AdamOptions(config.learning_rate)
-                                   .betas({config.adam_beta1, config.adam_beta2}));
-  core::Rng rng(core::DeriveSeed(request.seed, 0x7121A1));
-  TrainerState st;
-  const bool resumed =
-      request.resume && LoadCheckpoint(request.out_dir, net, opt, critic_opt, &rng, &st);
-  if (request.resume && !resumed) {
-    std::cerr << "no checkpoint in " << request.out_dir << "/checkpoint: starting fresh\n";
-  }
-  const auto t0 = Clock::now();  // the curve's wall time includes the warm start
   if (config.dagger_rounds > 0 && !request.expert) {
     throw io::ConfigError("dagger_rounds: value " + std::to_string(config.dagger_rounds) +
                           " needs an expert controller (--expert)");
   }
-  if (!resumed && !request.init_policy.empty()) {
-    // Fine-tuning: every parameter and buffer (input statistics included) of a trained policy.
-    const EncoderKind kind = net->config().encoder;
-    PolicyNet init = LoadPolicy(request.init_policy, &kind);
-    const NetConfig& a = init->config();
-    const NetConfig& b = net->config();
-    if (a.hidden1 != b.hidden1 || a.hidden2 != b.hidden2 || a.embedding != b.embedding ||
-        a.nno_k != b.nno_k || a.pooling != b.pooling || a.sensing_range != b.sensing_range) {
-      throw io::ConfigError(request.init_policy + ": architecture: differs from the training config "
-                            "(hidden sizes, embedding, nno_k, pooling or sensing_range)");
-    }
-    torch::NoGradGuard no_grad;
-    auto src = init->named_parameters();
-    for (auto& p : net->named_parameters()) p.value().copy_(src[p.key()]);
-    auto src_buffers = init->named_buffers();
-    for (auto& b : net->named_buffers()) b.value().copy_(src_buffers[b.key()]);
-    net->log_std.fill_(config.init_log_std);  // the exploration noise is the config's
+  TrainWorld world;
+  world.model = &model;
+  world.seed = request.seed;
+  world.expert = request.expert;
+  world.bc_demos = request.bc_demos;
+  LocalTrainer trainer(config, {world}, request.seed);
+  LocalTrainer::Impl& t = *trainer.impl_;
+  std::string where;
+  const auto files = request.resume ? ReadCheckpoint(request.out_dir, &where)
+                                    : std::vector<std::pair<std::string, std::string>>{};
+  const bool resumed = !files.empty();
+  if (resumed) {
+    t.Restore(files, where);
+  } else if (request.resume) {
+    std::cerr << "no checkpoint in " << request.out_dir << "/checkpoint: starting fresh\n";
   }
+  t.t0 = Clock::now();  // the curve's wall time includes the warm start
   if (!resumed) {
-    // Warm start: the actor imitates the expert; the value head learns from scratch in PPO.
-    DemoSet data;
-    if (!request.bc_demos.empty()) {
-      data = LoadDemoSet(request.bc_demos, net->config().sensing_range);
-      const BcReport bc = BehaviourClone(net, data, config, &rng);
-      std::cerr << "behaviour cloning: " << bc.samples << " samples, " << config.bc_epochs
-                << " epochs, action MSE " << bc.first_loss << " -> " << bc.last_loss << " in "
-                << bc.wall_time_s << " s\n";
-    }
-    if (data.obs.entity_offset.empty()) data.obs.Clear();
-    for (int round = 0; round < config.dagger_rounds; ++round) {
-      const double beta = config.dagger_beta / double(1 << round);
-      const DaggerReport d = DaggerRound(model, net, request.expert, request.seed,
-                                         1000000 + std::int64_t(round) * config.dagger_episodes,
-                                         config.dagger_episodes, beta, &rng, &data);
-      TrainConfig round_config = config;
-      round_config.bc_epochs = config.dagger_epochs;
-      const BcReport bc = BehaviourClone(net, data, round_config, &rng, /*update_normalizer=*/false);
-      std::cerr << "dagger round " << round + 1 << ": beta " << beta << ", policy success "
-                << 100.0 * d.success_rate << " %, " << d.samples << " new samples, " << data.size()
-                << " in all, action MSE " << bc.last_loss << ", "
-                << std::chrono::duration<double>(Clock::now() - t0).count() << " s since start\n";
-    }
+    if (!request.init_policy.empty()) t.CopyFrom(request.init_policy);
+    t.WarmStart(/*progress=*/true);
+    t.data = DemoSet();  // PPO does not use it: give the memory back
   }
 
   const std::string policy_path = request.out_dir + "/policy.pt";
-  const double wall_before = st.wall_time_s;
-  PhaseTimes phase_times;  // of this process's PPO iterations, printed every 25 and at the end
   TrainOutcome outcome;
-  while (st.env_steps < request.env_steps) {
+  while (t.st.env_steps < request.env_steps) {
     Rollout r;
-    CollectRollout(model, net, request.seed,
-                   static_cast<std::int64_t>(st.iteration) * config.episodes_per_iteration,
-                   config.episodes_per_iteration, &rng, &r, &phase_times);
-    if (!config.freeze_normalizer) {
-      net->UpdateNormalizer(MakeBatch(r.obs));
-      Reevaluate(net, &r);  // old log-probabilities and values under the new statistics
-    }
-    for (float& x : r.reward) x *= static_cast<float>(config.reward_scale);
-    if (config.normalize_returns) {
-      ScaleRewardsByReturnSpread(config.gamma, config.reward_clip, &st.return_moments, &r);
-    }
-    ComputeGae(r.reward, r.value, r.done, r.next, config.gamma, config.gae_lambda, &r.advantage,
-               &r.returns, config.bootstrap_timeouts ? &r.bootstrap : nullptr);
-    const double explained_variance = ExplainedVariance(r.value, r.returns);
-
-    // Learning rate: constant, or linear from learning_rate down to lr_final_fraction of it
-    // over the --steps budget (CleanRL's anneal_lr, SB3's linear schedule).
-    double lr = config.learning_rate;
-    if (config.lr_schedule == "linear") {
-      const double done = std::min(1.0, double(st.env_steps) / double(request.env_steps));
-      lr *= 1.0 - done * (1.0 - config.lr_final_fraction);
-    }
-    for (auto* o : {&opt, &critic_opt}) {
-      for (auto& group : o->param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
-    }
-    PpoSettings ppo;
-    ppo.epochs = config.epochs;
-    ppo.minibatch = config.minibatch;
-    ppo.clip = config.clip;
-    ppo.value_coef = config.value_coef;
-    ppo.entropy_coef = config.entropy_coef;
-    ppo.value_clip = config.value_clip;
-    ppo.max_grad_norm = config.max_grad_norm;
-    ppo.target_kl = config.target_kl;
-    ppo.log_std_min = config.log_std_min;
-    ppo.log_std_max = config.log_std_max;
-    ppo.critic_only = st.iteration < config.critic_warmup_iterations;
-    const PpoStats update = PpoUpdate(net, opt, critic_opt, r, ppo, &rng, &phase_times);
-    if (update.diverged || !AllFinite(net)) {
+    PpoStats update;
+    if (!t.Iterate(request.env_steps, &update, &r)) {
       // Name a checkpoint only if one exists (from this run or the one it resumed).
       const fs::path manifest = fs::path(request.out_dir) / "checkpoint.json";
       std::cerr << "error: " << request.out_dir << ": training: diverged at iteration "
-                << st.iteration << " (non-finite loss or parameters); "
+                << t.st.iteration << " (non-finite loss or parameters); "
                 << (fs::exists(manifest) ? "the last good checkpoint, " + manifest.string() + ", is kept"
                                          : std::string("no checkpoint was written yet"))
                 << "\n";
       outcome.diverged = true;
       break;
     }
-
-    ++st.iteration;
-    st.env_steps += r.env_steps;
-    st.agent_steps += static_cast<std::int64_t>(r.size());
-    st.wall_time_s = wall_before + std::chrono::duration<double>(Clock::now() - t0).count();
-    CurveRow row;
-    row.env_steps = st.env_steps;
-    row.agent_steps = st.agent_steps;
-    row.mean_episode_reward =
-        std::accumulate(r.episode_reward.begin(), r.episode_reward.end(), 0.0) / r.episode_reward.size();
-    row.success_rate = double(r.successes) / r.missions;
-    row.collision_rate = double(r.collisions) / r.missions;
-    row.timeout_rate = double(r.timeouts) / r.missions;
-    row.approx_kl = update.approx_kl;
-    row.clip_fraction = update.clip_fraction;
-    row.explained_variance = explained_variance;
-    row.entropy = (net->log_std + 0.5 * std::log(2.0 * M_PI * M_E)).sum().item<double>();
-    row.learning_rate = lr;
-    row.epochs = update.epochs_run;
-    row.wall_time_s = st.wall_time_s;
-    st.curve.push_back(row);
+    const TrainerState& st = t.st;
+    const CurveRow& row = st.curve.back();
     if (request.progress) {
       std::fprintf(stderr,
                    "iter %4d  env steps %9lld  agent steps/s %6.0f  episode reward %9.1f  "
@@ -828,27 +1161,27 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
                    "std %.3f\n",
                    st.iteration, (long long)st.env_steps, st.agent_steps / std::max(1e-9, st.wall_time_s),
                    row.mean_episode_reward, 100.0 * row.success_rate, 100.0 * row.collision_rate,
-                   update.approx_kl, update.clip_fraction, explained_variance, update.epochs_run,
-                   torch::exp(net->log_std).mean().item<double>());
+                   update.approx_kl, update.clip_fraction, row.explained_variance, update.epochs_run,
+                   torch::exp(t.net->log_std).mean().item<double>());
     }
-    if (request.progress && st.iteration % 25 == 0) PrintTimeShares(phase_times);
+    if (request.progress && st.iteration % 25 == 0) PrintTimeShares(t.phase_times);
     const bool last = st.env_steps >= request.env_steps;
     if (last || st.iteration % config.checkpoint_every == 0) {
-      SaveCheckpoint(request.out_dir, net, opt, critic_opt, rng, st);
-      SavePolicy(net, policy_path);
+      SaveCheckpoint(request.out_dir, t.Files(), st.iteration);
+      SavePolicy(t.net, policy_path);
       WriteCurve(request.out_dir + "/learning_curve.csv", st.curve);
     }
     if (config.snapshot_every > 0 && st.iteration % config.snapshot_every == 0) {
       const fs::path dir = fs::path(request.out_dir) / "snapshots";
       fs::create_directories(dir);
-      SavePolicy(net, (dir / ("policy_" + std::to_string(st.env_steps) + ".pt")).string());
+      SavePolicy(t.net, (dir / ("policy_" + std::to_string(st.env_steps) + ".pt")).string());
     }
   }
-  if (request.progress) PrintTimeShares(phase_times);
-  outcome.env_steps = st.env_steps;
-  outcome.agent_steps = st.agent_steps;
-  outcome.iterations = st.iteration;
-  outcome.wall_time_s = st.wall_time_s;
+  if (request.progress) PrintTimeShares(t.phase_times);
+  outcome.env_steps = t.st.env_steps;
+  outcome.agent_steps = t.st.agent_steps;
+  outcome.iterations = t.st.iteration;
+  outcome.wall_time_s = t.st.wall_time_s;
   outcome.policy_path = policy_path;
   return outcome;
 }

@@ -28,6 +28,9 @@ endif()
 if(TARGET vp::bench)
   vp_add_test_folder(apps/bench vp::bench vp::planners)
 endif()
+if(TARGET vp::federated)
+  vp_add_test_folder(apps/federated vp::federated)
+endif()
 if(TARGET vp::learning)
   # Learning tests exercise the networks directly, so they link LibTorch themselves.
   vp_add_test_folder(learning vp::core vp::planners vp::learning ${TORCH_LIBRARIES})
@@ -97,6 +100,26 @@ if(TARGET vertiport)
       # ranks; the same bench code runs leak-checked in one process in bench_cli_test.
       set_tests_properties(bench_mpi_test PROPERTIES ENVIRONMENT
         "ASAN_OPTIONS=halt_on_error=1:detect_leaks=0:detect_stack_use_after_return=0")
+    endif()
+  endif()
+  if(TARGET vp::federated)
+    # FedAvg end to end: a lost client left out, resume after a stop and a kill, bad files.
+    add_test(NAME federated_cli_test
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/federated/federated_cli_test.sh $<TARGET_FILE:vertiport>
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(federated_cli_test PROPERTIES TIMEOUT 600)
+    if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
+      # 2 ranks give the bytes of one process.
+      add_test(NAME federated_mpi_test
+               COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/federated/federated_cli_test.sh $<TARGET_FILE:vertiport>
+                       mpi ${MPIEXEC_EXECUTABLE}
+               WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+      set_tests_properties(federated_mpi_test PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
+      if(VP_SANITIZE)
+        # As bench_mpi_test: Open MPI keeps MPI_Init's allocations until exit.
+        set_tests_properties(federated_mpi_test PROPERTIES ENVIRONMENT
+          "ASAN_OPTIONS=halt_on_error=1:detect_leaks=0:detect_stack_use_after_return=0")
+      endif()
     endif()
   endif()
   add_test(NAME cli_hostile_inputs

@@ -3,7 +3,7 @@
 /// shared across the ranks, gathered on rank 0 in a fixed order so that the numbers do not
 /// depend on how many ranks ran them; then the tables of the output directory.
 
-#include "apps/bench/ranks.h"
+#include "apps/ranks/ranks.h"
 #include "apps/bench/suite.h"
 #include "core/controller.h"
 #include "core/runner.h"
@@ -14,6 +14,8 @@
 #include <vector>
 
 namespace vp::bench {
+
+using ranks::Ranks;
 
 /// Makes a suite's controller (with its safety layer) for a model; throws io::ConfigError.
 using ControllerFactory =

@@ -1,8 +1,8 @@
-#include "apps/bench/ranks.h"
+#include "apps/ranks/ranks.h"
 
 #include <cstdlib>
 
-namespace vp::bench {
+namespace vp::ranks {
 
 bool LaunchedByMpi() {
   for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE"}) {
@@ -11,4 +11,4 @@ bool LaunchedByMpi() {
   return false;
 }
 
-}  // namespace vp::bench
+}  // namespace vp::ranks

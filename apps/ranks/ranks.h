@@ -1,12 +1,12 @@
 #pragma once
-/// The processes of one bench run. Started by `mpirun -np N` (Open MPI), the N ranks share the
-/// work and rank 0 gathers it; started directly, one process does everything. mpi.h stays
-/// inside ranks_mpi.cc (ranks_serial.cc when the build found no MPI).
+/// The processes of one run (`bench`, `train --federated`). Started by `mpirun -np N` (Open MPI),
+/// the N ranks share the work and rank 0 gathers it; started directly, one process does
+/// everything. mpi.h stays inside ranks_mpi.cc (ranks_serial.cc when the build found no MPI).
 
 #include <string>
 #include <vector>
 
-namespace vp::bench {
+namespace vp::ranks {
 
 class Ranks {
  public:
@@ -26,6 +26,8 @@ class Ranks {
   int MaxOverRanks(int code) const;
   /// Collective: rank 0 receives every rank's bytes in rank order; the others get nothing.
   std::vector<std::string> GatherToRoot(const std::string& mine) const;
+  /// Collective: every rank's `*bytes` becomes rank 0's.
+  void Broadcast(std::string* bytes) const;
   /// A work queue of `count` items shared by all ranks. Collective: every rank calls
   /// StartQueue, then NextItem until it returns -1 (each item goes to exactly one rank, to
   /// whichever asks first: a rank with cheap items takes more of them), then EndQueue.
@@ -50,4 +52,4 @@ class Ranks {
 /// True when the environment shows an MPI launcher (Open MPI, PMIx, PMI).
 bool LaunchedByMpi();
 
-}  // namespace vp::bench
+}  // namespace vp::ranks

@@ -1,12 +1,12 @@
 // The only source that includes mpi.h.
-#include "apps/bench/ranks.h"
+#include "apps/ranks/ranks.h"
 
 #include <mpi.h>
 
 #include <algorithm>
 #include <cstdlib>
 
-namespace vp::bench {
+namespace vp::ranks {
 
 Ranks::Ranks() {
   if (!LaunchedByMpi()) return;  // a plain process: no MPI_Init, no launcher needed
@@ -47,6 +47,15 @@ std::vector<std::string> Ranks::GatherToRoot(const std::string& mine) const {
   std::vector<std::string> out;
   for (std::size_t i = 0; i < sizes.size(); ++i) out.push_back(all.substr(offsets[i], sizes[i]));
   return out;
+}
+
+void Ranks::Broadcast(std::string* bytes) const {
+  if (!mpi_) return;
+  unsigned long long size = bytes->size();
+  MPI_Bcast(&size, 1, MPI_UNSIGNED_LONG_LONG, 0, MPI_COMM_WORLD);
+  bytes->resize(size);
+  // Counts are ints: a model of up to 2 GiB per message.
+  MPI_Bcast(bytes->data(), static_cast<int>(size), MPI_BYTE, 0, MPI_COMM_WORLD);
 }
 
 void Ranks::StartQueue(long long count) {
@@ -91,4 +100,4 @@ void Ranks::Abort(int code) const {
   std::exit(code);
 }
 
-}  // namespace vp::bench
+}  // namespace vp::ranks

@@ -1,15 +1,15 @@
 // Built when CMake found no MPI: always one process.
-#include "apps/bench/ranks.h"
+#include "apps/ranks/ranks.h"
 
 #include <cstdlib>
 #include <stdexcept>
 
-namespace vp::bench {
+namespace vp::ranks {
 
 Ranks::Ranks() {
   if (LaunchedByMpi()) {
     throw std::runtime_error(
-        "vertiport bench: started by an MPI launcher, but this build has no MPI (install "
+        "vertiport: started by an MPI launcher, but this build has no MPI (install "
         "libopenmpi-dev and rebuild)");
   }
 }
@@ -19,6 +19,8 @@ Ranks::~Ranks() = default;
 int Ranks::MaxOverRanks(int code) const { return code; }
 
 std::vector<std::string> Ranks::GatherToRoot(const std::string& mine) const { return {mine}; }
+
+void Ranks::Broadcast(std::string*) const {}
 
 void Ranks::StartQueue(long long count) {
   queue_size_ = count;
@@ -35,4 +37,4 @@ void Ranks::EndQueue() {}
 
 void Ranks::Abort(int code) const { std::exit(code); }
 
-}  // namespace vp::bench
+}  // namespace vp::ranks
