@@ -1,4 +1,4 @@
-# Federated client 3: a busy pad, 10 UAVs, over a 100 ms edge link.
+# Federated client 3: a busy pad, 8 UAVs (one per pad), over a 100 ms edge link.
 # The paper's world (data/scenarios/paper.yaml) with the changes marked [world].
 # Units: metres, seconds. Paths are relative to this file.
 name: busy
@@ -8,7 +8,7 @@ dt: 0.1                  # s, 10 Hz
 horizon_steps: 500       # 50 s
 airspace: {lo: [-5.0, -5.0, 0.0], hi: [5.0, 5.0, 5.0]}
 uav:
-  count: 10               # [world]
+  count: 8               # [world]
   radius: 0.1
   v_max: 1.0             # m/s
   a_max: 1.0             # m/s^2
