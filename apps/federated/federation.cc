@@ -630,7 +630,6 @@ int RunRounds(const Federation& f, const FederationRequest& request, const ranks
       cr.client = l.client;
       cr.participated = chosen[l.client];
       if (cr.participated) {
-        const std::int64_t before = l.trainer->agent_steps();
         if (round == 0) {
           l.trainer->WarmStart(request.progress);
         } else {
@@ -642,6 +641,7 @@ int RunRounds(const Federation& f, const FederationRequest& request, const ranks
               throw std::runtime_error("client " + (central ? std::string("central") : clients[l.client].name) +
                                        ": training diverged in round " + std::to_string(round));
             }
+            cr.samples += rep.agent_steps;
             for (std::size_t w = 0; w < rep.experience_bytes.size(); ++w) {
               if (central) central_bytes[w] += rep.experience_bytes[w];
               cr.experience_bytes += rep.experience_bytes[w];
@@ -649,7 +649,6 @@ int RunRounds(const Federation& f, const FederationRequest& request, const ranks
             ++cr.iterations;
           }
         }
-        cr.samples = l.trainer->agent_steps() - before;
         if (central) {
           cr.local_success = -1.0;  // validated per world below
         } else {
