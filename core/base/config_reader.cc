@@ -112,12 +112,19 @@ void MapReader::Fail(const std::string& key, const std::string& what) const {
 
 bool MapReader::Has(const std::string& key) const { return bool(node_[key]); }
 
+std::string MapReader::Text(const std::string& key) const { return Scalar(node_[key]); }
+
 YAML::Node MapReader::Node(const std::string& key) {
   known_.insert(key);
   return node_[key];
 }
 
 void MapReader::Read(const std::string& key, double* out, Bound bound) {
+  Read(key, out, [bound](double v) { return Satisfies(v, bound); }, BoundText(bound));
+}
+
+void MapReader::Read(const std::string& key, double* out,
+                     const std::function<bool(double)>& admissible, const std::string& rule) {
   YAML::Node n = Node(key);
   if (!n) return;
   double value = 0.0;
@@ -127,11 +134,20 @@ void MapReader::Read(const std::string& key, double* out, Bound bound) {
   } catch (const YAML::Exception&) {
     Fail(key, "expected a number, got " + Scalar(n));
   }
-  if (!Satisfies(value, bound)) Fail(key, "value " + Scalar(n) + " " + BoundText(bound));
+  if (!admissible(value)) Fail(key, "value " + Scalar(n) + " " + rule);
   *out = value;
 }
 
 void MapReader::Read(const std::string& key, int* out, int min_value, int max_value) {
+  long long value = *out;
+  Read(
+      key, &value, [&](long long v) { return v >= min_value && v <= max_value; },
+      "must be in [" + std::to_string(min_value) + ", " + std::to_string(max_value) + "]");
+  *out = static_cast<int>(value);
+}
+
+void MapReader::Read(const std::string& key, long long* out,
+                     const std::function<bool(long long)>& admissible, const std::string& rule) {
   YAML::Node n = Node(key);
   if (!n) return;
   long long value = 0;
@@ -141,11 +157,8 @@ void MapReader::Read(const std::string& key, int* out, int min_value, int max_va
   } catch (const YAML::Exception&) {
     Fail(key, "expected an integer, got " + Scalar(n));
   }
-  if (value < min_value || value > max_value) {
-    Fail(key, "value " + Scalar(n) + " must be in [" + std::to_string(min_value) + ", " +
-                  std::to_string(max_value) + "]");
-  }
-  *out = static_cast<int>(value);
+  if (!admissible(value)) Fail(key, "value " + Scalar(n) + " " + rule);
+  *out = value;
 }
 
 void MapReader::Read(const std::string& key, std::uint64_t* out) {

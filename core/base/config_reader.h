@@ -37,6 +37,13 @@ class MapReader {
 
   /// Optional fields: absent keeps `*out` as it is.
   void Read(const std::string& key, double* out, Bound bound = Bound::kAny);
+  /// A number `admissible` accepts (non-finite numbers reach it too); otherwise fails
+  /// "value '<yaml text>' <rule>".
+  void Read(const std::string& key, double* out, const std::function<bool(double)>& admissible,
+            const std::string& rule);
+  /// An integer `admissible` accepts; otherwise fails as above.
+  void Read(const std::string& key, long long* out,
+            const std::function<bool(long long)>& admissible, const std::string& rule);
   void Read(const std::string& key, int* out, int min_value, int max_value);
   void Read(const std::string& key, std::uint64_t* out);
   void Read(const std::string& key, bool* out);
@@ -52,6 +59,8 @@ class MapReader {
   }
 
   bool Has(const std::string& key) const;
+  /// The field's YAML text as messages quote it ('0.5', '[1, 2, 3]').
+  std::string Text(const std::string& key) const;
   /// The raw node of a field (marks it as known). Undefined node if absent.
   YAML::Node Node(const std::string& key);
   /// A nested mapping (required) or a sequence of mappings.
