@@ -5,8 +5,11 @@
 
 #include "geometry/vertiport_structure.h"
 
+#include <nlohmann/json_fwd.hpp>
+
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace vp::core {
 
@@ -39,7 +42,9 @@ struct LinkConfig {
   double loss = 0.0;        ///< probability in [0, 1) that an update or a command is lost
 };
 
-/// Plain config struct with the paper's defaults; Load() validates every field.
+/// Plain config struct with the paper's defaults. Every field read from a scenario file is
+/// declared once, in the parameter table of scenario.cc (YAML name, member, bounds, unit,
+/// meaning), which reads the file, validates, sets the flat overrides and writes the echo.
 struct ScenarioConfig {
   std::string name = "paper";
   std::string vertiport_file = "data/vertiport.yaml";  ///< resolved relative to the scenario file
@@ -63,14 +68,36 @@ struct ScenarioConfig {
   double delta = 0.1;           ///< m, collision margin
   double eps_dis = 0.1;         ///< m, success distance
   double eps_spd = 0.2;         ///< m/s, success speed
-  double sensing_range = 3.0;   ///< m, surface distance within which entities are observed
+  /// m, surface distance within which entities are observed, for every controller without a
+  /// range of its own (Controller::SensingRange): the classical controllers' safety layer, the
+  /// Python environments' observations, recorded demonstrations. A learned policy observes with
+  /// the range it was trained with (stored in its file) whatever this says; summary.json's
+  /// `sensing_range_m` states both.
+  double sensing_range = 3.0;
 
   RewardConfig reward;
   LinkConfig link;
+
+  /// Throws io::ConfigError("<field>: value <v> <rule>") for the first field outside its
+  /// bounds, or "airspace: <rule>" for a lo/hi pair that is not a box within 1e4 m.
+  void Validate() const;
 };
 
-/// Reads a scenario file; throws io::ConfigError naming file, field and value.
+/// Reads a scenario file; throws io::ConfigError "<file>: <field>: <what>" naming the value.
 ScenarioConfig LoadScenarioConfig(const std::string& path);
+
+/// Every field of the table with its value, nested as in the file (summary.json
+/// `scenario_params`; `vertiport` is the resolved path).
+nlohmann::json ScenarioParamsJson(const ScenarioConfig& config);
+
+/// Flat names of the numeric fields: nested ones by alias (num_uavs for uav.count, nce_speed,
+/// reward_step, link_loss, ...), top-level ones by name (dt, sensing_range, ...).
+const std::vector<std::string>& ScenarioOverrideNames();
+
+/// Sets the numeric field `flat_name` to `value`, checked against its bounds; throws
+/// io::ConfigError "<where>: value <v> <rule>" or "<where>: unknown (known: ...)".
+void SetScenarioField(ScenarioConfig* config, const std::string& flat_name, double value,
+                      const std::string& where);
 
 /// Everything fixed for a run: config plus loaded structure and derived constants.
 class Model {

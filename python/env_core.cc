@@ -11,44 +11,6 @@
 namespace vp::python {
 namespace {
 
-enum class Range { kPositive, kNonNegative, kAny, kProbability };
-
-struct Field {
-  const char* name;
-  bool integer;
-  double lo, hi;  // integers: inclusive bounds
-  Range range;
-  double* (*real)(core::ScenarioConfig*);
-  int* (*whole)(core::ScenarioConfig*);
-};
-
-// The same ranges as LoadScenarioConfig (core/scenario.cc) enforces on the YAML fields.
-const std::vector<Field>& Fields() {
-  static const std::vector<Field> fields = {
-      {"dt", false, 0, 0, Range::kPositive, [](core::ScenarioConfig* c) { return &c->dt; }, nullptr},
-      {"horizon_steps", true, 1, 1000000, Range::kAny, nullptr, [](core::ScenarioConfig* c) { return &c->horizon_steps; }},
-      {"num_uavs", true, 1, 1000, Range::kAny, nullptr, [](core::ScenarioConfig* c) { return &c->num_uavs; }},
-      {"uav_radius", false, 0, 0, Range::kPositive, [](core::ScenarioConfig* c) { return &c->uav_radius; }, nullptr},
-      {"v_max", false, 0, 0, Range::kPositive, [](core::ScenarioConfig* c) { return &c->v_max; }, nullptr},
-      {"a_max", false, 0, 0, Range::kPositive, [](core::ScenarioConfig* c) { return &c->a_max; }, nullptr},
-      {"landing_probability", false, 0, 0, Range::kProbability, [](core::ScenarioConfig* c) { return &c->landing_probability; }, nullptr},
-      {"num_nces", true, 0, 1000, Range::kAny, nullptr, [](core::ScenarioConfig* c) { return &c->num_nces; }},
-      {"nce_radius", false, 0, 0, Range::kPositive, [](core::ScenarioConfig* c) { return &c->nce_radius; }, nullptr},
-      {"nce_speed", false, 0, 0, Range::kNonNegative, [](core::ScenarioConfig* c) { return &c->nce_speed; }, nullptr},
-      {"delta", false, 0, 0, Range::kNonNegative, [](core::ScenarioConfig* c) { return &c->delta; }, nullptr},
-      {"eps_dis", false, 0, 0, Range::kPositive, [](core::ScenarioConfig* c) { return &c->eps_dis; }, nullptr},
-      {"eps_spd", false, 0, 0, Range::kPositive, [](core::ScenarioConfig* c) { return &c->eps_spd; }, nullptr},
-      {"sensing_range", false, 0, 0, Range::kPositive, [](core::ScenarioConfig* c) { return &c->sensing_range; }, nullptr},
-      {"reward_success", false, 0, 0, Range::kAny, [](core::ScenarioConfig* c) { return &c->reward.success; }, nullptr},
-      {"reward_collision", false, 0, 0, Range::kAny, [](core::ScenarioConfig* c) { return &c->reward.collision; }, nullptr},
-      {"reward_boundary", false, 0, 0, Range::kAny, [](core::ScenarioConfig* c) { return &c->reward.boundary; }, nullptr},
-      {"reward_limit", false, 0, 0, Range::kAny, [](core::ScenarioConfig* c) { return &c->reward.limit; }, nullptr},
-      {"reward_step", false, 0, 0, Range::kAny, [](core::ScenarioConfig* c) { return &c->reward.step; }, nullptr},
-      {"reward_progress", false, 0, 0, Range::kAny, [](core::ScenarioConfig* c) { return &c->reward.progress; }, nullptr},
-  };
-  return fields;
-}
-
 std::string Str(double v) {
   std::ostringstream s;
   s << v;
@@ -57,40 +19,11 @@ std::string Str(double v) {
 
 }  // namespace
 
-const std::vector<std::string>& OverrideNames() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> n;
-    for (const Field& f : Fields()) n.push_back(f.name);
-    return n;
-  }();
-  return names;
-}
+// The scenario's flat numeric fields and their bounds are declared once, in core/scenario.cc.
+const std::vector<std::string>& OverrideNames() { return core::ScenarioOverrideNames(); }
 
 void ApplyOverride(core::ScenarioConfig* config, const std::string& key, double value) {
-  const std::string where = "override '" + key + "'";
-  for (const Field& f : Fields()) {
-    if (key != f.name) continue;
-    if (!std::isfinite(value)) throw io::ConfigError(where + ": value " + Str(value) + " is not finite");
-    if (f.integer) {
-      if (value != std::floor(value) || value < f.lo || value > f.hi) {
-        throw io::ConfigError(where + ": value " + Str(value) + " must be an integer in [" + Str(f.lo) +
-                              ", " + Str(f.hi) + "]");
-      }
-      *f.whole(config) = static_cast<int>(value);
-      return;
-    }
-    if ((f.range == Range::kPositive && !(value > 0)) ||
-        (f.range == Range::kNonNegative && !(value >= 0)) ||
-        (f.range == Range::kProbability && !(value >= 0 && value <= 1))) {
-      const char* need = f.range == Range::kPositive ? "> 0" : f.range == Range::kNonNegative ? ">= 0" : "in [0, 1]";
-      throw io::ConfigError(where + ": value " + Str(value) + " must be " + need);
-    }
-    *f.real(config) = value;
-    return;
-  }
-  std::string known;
-  for (const std::string& n : OverrideNames()) known += (known.empty() ? "" : ", ") + n;
-  throw io::ConfigError(where + ": unknown (known: " + known + ")");
+  core::SetScenarioField(config, key, value, "override '" + key + "'");
 }
 
 ObservationLayout MakeLayout(const core::Model& model, int max_entities) {
