@@ -10,12 +10,14 @@
 #include "core/runner.h"
 #include "core/trajectory_recorder.h"
 #include "planners/ompl_config.h"
+#include "planners/safety/safety_layer.h"
 #include "planners/safety/safety_spec.h"
 
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -89,6 +91,19 @@ class ProgressBar {
   std::chrono::steady_clock::time_point start_;
 };
 
+/// The range each controller of the run observed with, m (core::ObservationOptions): the
+/// scenario's `sensing_range` binds only controllers without a range of their own, so a
+/// learned policy reports the range stored in its file here, whatever the scenario says.
+nlohmann::json SensingRanges(const core::Model& model, const core::Controller& controller) {
+  auto value = [](double r) { return std::isinf(r) ? nlohmann::json("inf") : nlohmann::json(r); };
+  nlohmann::json j = {{"scenario", model.config().sensing_range},
+                      {"controller", value(controller.SensingRange(model))}};
+  if (const auto* layer = dynamic_cast<const safety::SafetyLayer*>(&controller)) {
+    j["safety_layer"] = value(layer->LayerSensingRange(model));
+  }
+  return j;
+}
+
 int Run(const RunArgs& args) {
   const core::Model model = core::Model::Load(args.scenario);
   std::unique_ptr<core::Controller> controller =
@@ -134,6 +149,8 @@ int Run(const RunArgs& args) {
   j["information"] = controller->Information(model);
   j["scenario"] = model.config().name;
   j["scenario_file"] = args.scenario;
+  j["scenario_params"] = core::ScenarioParamsJson(model.config());
+  j["sensing_range_m"] = SensingRanges(model, *controller);
   j["seed"] = options.seed;
   j["episodes"] = args.episodes;
   // The scenario's edge link and where the controller runs, i.e. what the link delays for it.

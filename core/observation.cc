@@ -13,26 +13,26 @@ struct Candidate {
 
 void Fill(Candidate* c, EntityType type, const Vec3& rel_p, const Vec3& rel_v, double radius,
           const Vec3& axis, double half_length, double distance) {
+  namespace ef = entity_feature;
   c->distance = distance;
   auto& f = c->f;
   f.fill(0.0f);
-  f[static_cast<int>(type)] = 1.0f;
+  f[ef::kTypeOneHot + static_cast<int>(type)] = 1.0f;
   for (int i = 0; i < 3; ++i) {
-    f[3 + i] = static_cast<float>(rel_p[i]);
-    f[6 + i] = static_cast<float>(rel_v[i]);
-    f[10 + i] = static_cast<float>(axis[i]);
+    f[ef::kRelativePosition + i] = static_cast<float>(rel_p[i]);
+    f[ef::kRelativeVelocity + i] = static_cast<float>(rel_v[i]);
+    f[ef::kAxis + i] = static_cast<float>(axis[i]);
   }
-  f[9] = static_cast<float>(radius);
-  f[13] = static_cast<float>(half_length);
-  f[14] = static_cast<float>(distance);
+  f[ef::kRadius] = static_cast<float>(radius);
+  f[ef::kHalfLength] = static_cast<float>(half_length);
+  f[ef::kSurfaceDistance] = static_cast<float>(distance);
 }
 
 }  // namespace
 
 void AppendAgentObservation(const WorldView& world, const EpisodeState& state, int uav,
                             Observation* out, const ObservationOptions& options) {
-  const ScenarioConfig& c = world.model().config();
-  const double range = options.sensing_range > 0.0 ? options.sensing_range : c.sensing_range;
+  const double range = options.RangeFor(world.model().config());
   const UavState& me = state.uavs[uav];
   if (out->entity_offset.empty()) out->entity_offset.push_back(0);
 
@@ -48,7 +48,7 @@ void AppendAgentObservation(const WorldView& world, const EpisodeState& state, i
   Candidate cand;
   auto consider = [&](const Entity& e) {
     const double d = WorldView::SurfaceGap(e, WorldView::CentreDistance(e, me.p));
-    if (d > range) return;
+    if (!InSensingRange(d, range)) return;
     if (e.is_sphere()) {
       Fill(&cand, e.type, e.p - me.p, e.v - me.v, e.radius, Vec3::Zero(), 0.0, d);
     } else {

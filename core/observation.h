@@ -7,6 +7,7 @@
 #include "core/world_view.h"
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 namespace vp::core {
@@ -14,19 +15,43 @@ namespace vp::core {
 /// Ego features: [destination - p (3), p (3), v (3)], m and m/s, world frame.
 constexpr int kEgoFeatures = 9;
 
-/// Entity features, world frame, relative to the observing UAV i:
-///   [0..2]  type one-hot (UAV, NCE, structure)
-///   [3..5]  relative position of the entity's centre, p_k - p_i, m
-///   [6..8]  relative velocity, v_k - v_i, m/s (structure: -v_i)
-///   [9]     radius, m
-///   [10..12] axis (unit; zero for spheres)
-///   [13]    half length, m (zero for spheres)
-///   [14]    surface distance between the UAV sphere and the entity, m (negative = overlap)
-constexpr int kEntityFeatures = 15;
+/// Entity features, world frame, relative to the observing UAV i, by index into an entity row
+/// (Observation::entity). Written by AppendAgentObservation; every reader names them.
+namespace entity_feature {
+constexpr int kTypeOneHot = 0;          ///< [0..2] type one-hot, index EntityType (UAV, NCE, structure)
+constexpr int kRelativePosition = 3;    ///< [3..5] p_k - p_i of the entity's centre, m
+constexpr int kRelativeVelocity = 6;    ///< [6..8] v_k - v_i, m/s (structure: -v_i)
+constexpr int kRadius = 9;              ///< radius, m
+constexpr int kAxis = 10;               ///< [10..12] unit axis (zero for spheres)
+constexpr int kHalfLength = 13;         ///< half length, m (zero for spheres)
+/// Surface distance between the UAV sphere and the entity, m (negative = overlap); an entity
+/// is observed iff this is <= the sensing range (InSensingRange).
+constexpr int kSurfaceDistance = 14;
+}  // namespace entity_feature
+constexpr int kEntityFeatures = entity_feature::kSurfaceDistance + 1;
 
+/// The one rule of what is observed: an entity whose surface distance to the UAV sphere is
+/// within the range, m. Used when observations are built and when recorded demonstrations are
+/// cut down to a policy's range (learning::LoadDemoSet). (A NaN distance counts as within, as
+/// it always has; observations never hold one and demonstration files reject them.)
+inline bool InSensingRange(double surface_distance, double range) {
+  return !(surface_distance > range);
+}
+
+/// Which range an observation is built with. The scenario's `sensing_range` is the range of
+/// every consumer without one of its own; a learned policy passes the range it was trained
+/// with (stored in its file, Controller::SensingRange), which wins over the scenario's: the
+/// network has only seen entity sets cut at that range. `vertiport run` states the range each
+/// controller used in summary.json (`sensing_range_m`).
 struct ObservationOptions {
-  /// Entities farther than this surface distance are not observed, m. Default: scenario's.
-  double sensing_range = -1.0;
+  /// Entities farther than this surface distance are not observed, m, > 0; empty: the
+  /// scenario's `sensing_range`.
+  std::optional<double> sensing_range;
+
+  /// The range these options give with `config`, m.
+  double RangeFor(const ScenarioConfig& config) const {
+    return sensing_range ? *sensing_range : config.sensing_range;
+  }
 };
 
 struct Observation {

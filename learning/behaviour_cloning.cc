@@ -104,14 +104,15 @@ DemoSet LoadDemoSet(const std::string& path, double sensing_range) {
   DemoSet out;
   out.obs.Clear();
   out.actions = demos.actions;
-  // Keep the entities the policy would have seen (feature 14 is the surface distance).
+  // Keep the entities the policy would have seen: the observation's own rule on the recorded
+  // surface distance.
   for (int a = 0; a < demos.obs.num_agents; ++a) {
     out.obs.agent_uav.push_back(demos.obs.agent_uav[a]);
     out.obs.ego.insert(out.obs.ego.end(), demos.obs.ego_of(a), demos.obs.ego_of(a) + core::kEgoFeatures);
     int kept = 0;
     for (int k = 0; k < demos.obs.num_entities(a); ++k) {
       const float* e = demos.obs.entity(a, k);
-      if (e[14] > sensing_range) continue;
+      if (!core::InSensingRange(e[core::entity_feature::kSurfaceDistance], sensing_range)) continue;
       out.obs.entities.insert(out.obs.entities.end(), e, e + core::kEntityFeatures);
       ++kept;
     }

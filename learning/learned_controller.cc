@@ -20,13 +20,15 @@ class LearnedController : public core::Controller {
   }
 
   std::string name() const override { return name_; }
-  double SensingRange(const core::Model&) const override { return options_.sensing_range; }
+  /// The range the policy was trained with, whatever the scenario's `sensing_range` says
+  /// (core::ObservationOptions).
+  double SensingRange(const core::Model&) const override { return *options_.sensing_range; }
   /// Decentralised execution: every UAV runs the policy on its own observation, which holds the
   /// other entities as last heard over the edge link (core::AppendAgentObservation).
   core::Placement placement() const override { return core::Placement::kOnboard; }
   std::string Information(const core::Model&) const override {
     std::ostringstream s;
-    s << "local sensing " << options_.sensing_range << " m";
+    s << "local sensing " << *options_.sensing_range << " m";
     return s.str();
   }
 
@@ -60,7 +62,7 @@ class LearnedController : public core::Controller {
     std::sort(v.begin(), v.end());
     auto q = [&](double p) { return v[static_cast<std::size_t>(p * (v.size() - 1))]; };
     (*stats)["inference_us_per_uav"] = {{"p50", q(0.5)}, {"p99", q(0.99)}, {"max", v.back()}};
-    (*stats)["policy_sensing_range_m"] = options_.sensing_range;
+    (*stats)["policy_sensing_range_m"] = *options_.sensing_range;
   }
 
  private:

@@ -614,9 +614,21 @@ py::dict LayoutDict(const ObservationLayout& l) {
   d["entity_mask"] = py::make_tuple(l.mask_offset, l.max_entities);
   d["ego_features"] = std::vector<std::string>{"dest_rel_x", "dest_rel_y", "dest_rel_z", "p_x", "p_y", "p_z",
                                                "v_x", "v_y", "v_z"};
-  d["entity_features"] = std::vector<std::string>{
-      "is_uav", "is_nce", "is_structure", "rel_p_x", "rel_p_y", "rel_p_z", "rel_v_x", "rel_v_y",
-      "rel_v_z", "radius", "axis_x", "axis_y", "axis_z", "half_length", "surface_distance"};
+  // Placed by the indices of core/observation.h, so a reader can look a feature up by name.
+  namespace ef = core::entity_feature;
+  std::vector<std::string> entity(core::kEntityFeatures);
+  const char* types[] = {"is_uav", "is_nce", "is_structure"};
+  for (int i = 0; i < 3; ++i) {
+    const std::string axis(1, "xyz"[i]);
+    entity[ef::kTypeOneHot + i] = types[i];
+    entity[ef::kRelativePosition + i] = "rel_p_" + axis;
+    entity[ef::kRelativeVelocity + i] = "rel_v_" + axis;
+    entity[ef::kAxis + i] = "axis_" + axis;
+  }
+  entity[ef::kRadius] = "radius";
+  entity[ef::kHalfLength] = "half_length";
+  entity[ef::kSurfaceDistance] = "surface_distance";
+  d["entity_features"] = entity;
   return d;
 }
 

@@ -42,13 +42,17 @@ def _observation_bounds(layout, config):
     high = np.full(layout["size"], np.inf, dtype=np.float32)
     k = layout["max_entities"]
     start = layout["entities"][0]
-    rows_lo = low[start:start + 15 * k].reshape(k, 15)
-    rows_hi = high[start:start + 15 * k].reshape(k, 15)
-    rows_lo[:, 0:3], rows_hi[:, 0:3] = 0.0, 1.0          # type one-hot
-    rows_lo[:, 9] = 0.0                                   # radius
-    rows_lo[:, 10:13], rows_hi[:, 10:13] = -1.0, 1.0      # unit axis (zero for spheres)
-    rows_lo[:, 13] = 0.0                                  # half length
-    rows_hi[:, 14] = config["sensing_range"]              # only entities within range
+    f = layout["entity_features"]
+    n, at = len(f), f.index
+    rows_lo = low[start:start + n * k].reshape(k, n)
+    rows_hi = high[start:start + n * k].reshape(k, n)
+    types = [at("is_uav"), at("is_nce"), at("is_structure")]
+    axis = [at("axis_x"), at("axis_y"), at("axis_z")]
+    rows_lo[:, types], rows_hi[:, types] = 0.0, 1.0       # type one-hot
+    rows_lo[:, at("radius")] = 0.0
+    rows_lo[:, axis], rows_hi[:, axis] = -1.0, 1.0        # unit axis (zero for spheres)
+    rows_lo[:, at("half_length")] = 0.0
+    rows_hi[:, at("surface_distance")] = config["sensing_range"]  # only entities within range
     m0 = layout["entity_mask"][0]
     low[m0:m0 + k], high[m0:m0 + k] = 0.0, 1.0
     return low, high

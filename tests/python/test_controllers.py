@@ -19,7 +19,7 @@ TIMING = {"wall_time_s", "env_steps_per_s", "sim_only_env_steps_per_s", "control
 def outcome_keys(summary):
     return {k: v for k, v in summary.items() if k not in TIMING and k not in
             ("controller", "safety", "scenario", "scenario_file", "seed", "episodes", "controller_stats",
-             "safety_stats", "safety_params", "information")}
+             "safety_stats", "safety_params", "information", "scenario_params", "sensing_range_m")}
 
 
 @pytest.mark.skipif(not os.path.exists(BINARY), reason=f"vertiport binary not built at {BINARY}")
@@ -63,6 +63,32 @@ def test_learned_controller():
     env.reset()
     a = ctrl.act_array(env)
     assert a.shape == (6, 3) and np.all(np.isfinite(a)) and np.any(a != 0)
+
+
+@pytest.mark.skipif(not os.path.exists(BINARY), reason=f"vertiport binary not built at {BINARY}")
+@pytest.mark.skipif(not vertiport._vertiport.with_learning, reason="built without learning/")
+def test_run_states_the_sensing_range_each_controller_used(tmp_path):
+    # The scenario's sensing_range binds controllers without a range of their own; a learned
+    # policy keeps the range it was trained with (1.5 m for the shipped ones), and so does the
+    # safety layer around it. summary.json says which range each one used.
+    scenario = tmp_path / "narrow.yaml"
+    scenario.write_text(f"vertiport: {ROOT}/data/vertiport.yaml\nhorizon_steps: 5\nsensing_range: 2.5\n")
+
+    def run(controller, *extra):
+        out = tmp_path / str(len(list(tmp_path.iterdir())))
+        subprocess.run([BINARY, "run", "--scenario", str(scenario), "--controller", controller,
+                        "--episodes", "1", "--seed", "1", "--out", str(out), *extra],
+                       check=True, capture_output=True, cwd=ROOT)
+        with open(out / "summary.json") as f:
+            return json.load(f)
+
+    policy = "dream:" + os.path.join(ROOT, "data", "policies", "dream.pt")
+    learned = run(policy, "--safety", "ipopt")
+    assert learned["sensing_range_m"] == {"scenario": 2.5, "controller": 1.5, "safety_layer": 1.5}
+    assert learned["scenario_params"]["sensing_range"] == 2.5
+    assert run("potential")["sensing_range_m"] == {"scenario": 2.5, "controller": 2.5}
+    wide = run(policy, "--safety", "ipopt,sensing_range=inf")
+    assert wide["sensing_range_m"] == {"scenario": 2.5, "controller": 1.5, "safety_layer": "inf"}
 
 
 def test_safety_filter_changes_only_unsafe_actions():

@@ -123,8 +123,9 @@ def test_layout_matches_spaces():
         assert np.all(mask[:n] == 1) and np.all(mask[n:] == 0)
         assert np.all(rows[n:] == 0)
         assert np.all(rows[:n, 0:3].sum(axis=1) == 1)
-        assert np.all(np.diff(rows[:n, 14]) >= 0), "nearest first"
-        assert np.all(rows[:n, 14] <= env.config["sensing_range"])
+        d = lay["entity_features"].index("surface_distance")
+        assert np.all(np.diff(rows[:n, d]) >= 0), "nearest first"
+        assert np.all(rows[:n, d] <= env.config["sensing_range"])
 
 
 def test_render_state_and_replay(tmp_path):
