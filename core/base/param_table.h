@@ -288,21 +288,18 @@ std::string ParamsHelp(const std::vector<Param<Config>>& params, const Config& d
   return s;
 }
 
-/// Reads every field of the table from the YAML mapping of `top`: "section.key" from the nested
-/// mapping `section` (absent: the section's fields keep their values). Consecutive fields of one
-/// section are read from one nested reader, which then rejects unknown keys (Finish); `top`'s
-/// own Finish is the caller's, after any fields it reads by hand. Values outside the bounds fail
-/// with MapReader's message, "value '<yaml text>' <rule>"; cross-field checks (`also`) are
-/// left to CheckParams.
-template <typename Config>
-void ReadParams(const std::vector<Param<Config>>& params, MapReader* top, Config* config);
-
 // The YAML reading of one field (param_table.cc): `get` gives the current value, `set` stores.
 void ReadYamlField(MapReader* reader, const std::string& key, ParamKind kind, double lo,
                    bool lo_open, double hi, bool hi_open, const std::vector<std::string>& choices,
                    const std::string& rule, bool required, const nlohmann::json& current,
                    const std::function<void(const nlohmann::json&)>& set);
 
+/// Reads every field of the table from the YAML mapping of `top`: "section.key" from the nested
+/// mapping `section` (absent: the section's fields keep their values). Consecutive fields of one
+/// section are read from one nested reader, which then rejects unknown keys (Finish); `top`'s
+/// own Finish is the caller's, after any fields it reads by hand. Values outside the bounds fail
+/// with MapReader's message, "value '<yaml text>' <rule>"; cross-field checks (`also`) are
+/// left to CheckParams.
 template <typename Config>
 void ReadParams(const std::vector<Param<Config>>& params, MapReader* top, Config* config) {
   std::size_t i = 0;
