@@ -30,12 +30,14 @@ for c in "${clients[@]}"; do train "alone_$c" --only "$c"; done
 
 mkdir -p "$out/eval"
 echo "policy,world,missions,success,collision,timeout" >"$out/results.csv"
-for run in fedavg central "${clients[@]/#/alone_}" shipped_dream; do
-  policy="$out/$run/policy.pt"
-  [ "$run" = shipped_dream ] && policy=data/policies/dream.pt
+# The shipped DREAM (trained on the paper's world) and the clients' expert for reference.
+for run in fedavg central "${clients[@]/#/alone_}" shipped_dream potential; do
+  controller="dream:$out/$run/policy.pt"
+  [ "$run" = shipped_dream ] && controller=dream:data/policies/dream.pt
+  [ "$run" = potential ] && controller=potential
   for world in "${clients[@]}" held_out; do
     dir="$out/eval/${run}_$world"
-    "$bin" run --controller "dream:$policy" --scenario "data/federated/worlds/$world.yaml" \
+    "$bin" run --controller "$controller" --scenario "data/federated/worlds/$world.yaml" \
       --episodes "$episodes" --seed 1 --out "$dir" --force >/dev/null
     /usr/bin/python3 - "$dir/episodes.csv" "$run" "$world" >>"$out/results.csv" <<'PY'
 import csv, sys
