@@ -25,6 +25,14 @@ if(VP_SANITIZE OR VP_FUZZ)
                       -fno-omit-frame-pointer -g1)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(VP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "VP_FUZZ=ON needs clang (CMAKE_CXX_COMPILER=clang++)")
+  endif()
+  # libFuzzer's coverage feedback from every project source the fuzz targets link, not only
+  # from their own files; tests/fuzz links the libFuzzer runtime (-fsanitize=fuzzer).
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 # Every dependency is a Debian 12 package (scripts/install-deps.sh).
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -29,3 +29,7 @@ dagger_epochs: 6
 dagger_beta: 0.5
 critic_warmup_iterations: 5
 freeze_normalizer: true     # statistics of the expert's states, fixed after cloning
+# PPO knobs added after this policy was trained, set to what it was trained with:
+normalize_returns: false
+bootstrap_timeouts: false
+target_kl: 0

@@ -1,0 +1,1 @@
+{algo: nno, nno_k: 65}
