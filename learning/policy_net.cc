@@ -2,16 +2,17 @@
 
 #include "core/base/atomic_file.h"
 #include "core/base/config_reader.h"
-#include "core/base/crc32.h"
+#include "learning/policy_file.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
 #include <unistd.h>
-#include <zlib.h>
 
 namespace vp::learning {
 namespace {
@@ -56,119 +57,32 @@ void Merge(torch::Tensor& mean, torch::Tensor& var, torch::Tensor& count, const 
   count.fill_(total);
 }
 
-std::string FirstLine(const std::string& s) { return s.substr(0, s.find('\n')); }
-
-// ---- Integrity of the zip container. LibTorch's reader skips CRC checks (miniz is built with
-// MINIZ_DISABLE_ZIP_READER_CRC32_CHECKS), so a flipped byte in a weight would load silently.
-
-constexpr std::uintmax_t kMaxPolicyBytes = 256u << 20;
-
-template <typename T>
-T Le(const std::string& b, std::uint64_t at) {
-  T v = 0;
-  for (std::size_t i = 0; i < sizeof(T); ++i) {
-    v |= static_cast<T>(static_cast<unsigned char>(b[at + i])) << (8 * i);
-  }
-  return v;
-}
-
-// Walks the central directory and checks every (stored) entry's bytes against its CRC-32.
-void VerifyZip(const std::string& path) {
-  auto fail = [&path](const std::string& what) -> void {
-    throw io::ConfigError(path + ": zip container: " + what);
-  };
-  std::error_code ec;
-  const std::uintmax_t size = std::filesystem::file_size(path, ec);
-  if (ec) fail("cannot read its size (" + ec.message() + ")");
-  if (size > kMaxPolicyBytes) fail("file of " + std::to_string(size) + " bytes exceeds 256 MiB");
-  std::ifstream in(path, std::ios::binary);
-  std::string b(static_cast<std::size_t>(size), '\0');
-  if (!in.read(b.data(), static_cast<std::streamsize>(b.size()))) fail("read error");
-  const std::uint64_t n = b.size();
-  if (n < 22) fail("too short for a zip file");
-  std::uint64_t eocd = n - 22;
-  const std::uint64_t stop = n > 22 + 65535 ? n - 22 - 65535 : 0;
-  while (Le<std::uint32_t>(b, eocd) != 0x06054b50u) {
-    if (eocd == stop) fail("no end-of-central-directory record");
-    --eocd;
-  }
-  std::uint64_t entries = Le<std::uint16_t>(b, eocd + 10);
-  std::uint64_t cd_size = Le<std::uint32_t>(b, eocd + 12);
-  std::uint64_t cd = Le<std::uint32_t>(b, eocd + 16);
-  if (entries == 0xFFFF || cd_size == 0xFFFFFFFFu || cd == 0xFFFFFFFFu) {
-    // Zip64: the real figures are in the zip64 record the locator points to.
-    if (eocd < 20 || Le<std::uint32_t>(b, eocd - 20) != 0x07064b50u) fail("bad zip64 locator");
-    const std::uint64_t z = Le<std::uint64_t>(b, eocd - 20 + 8);
-    if (z > n - 56 || Le<std::uint32_t>(b, z) != 0x06064b50u) fail("bad zip64 record");
-    entries = Le<std::uint64_t>(b, z + 32);
-    cd_size = Le<std::uint64_t>(b, z + 40);
-    cd = Le<std::uint64_t>(b, z + 48);
-  }
-  if (cd > n || cd_size > n - cd) fail("central directory outside the file");
-  if (entries == 0 || entries > cd_size / 46) fail("implausible entry count " + std::to_string(entries));
-  std::uint64_t at = cd;
-  for (std::uint64_t k = 0; k < entries; ++k) {
-    if (at + 46 > cd + cd_size || Le<std::uint32_t>(b, at) != 0x02014b50u) {
-      fail("central directory entry " + std::to_string(k) + " is malformed");
-    }
-    const auto method = Le<std::uint16_t>(b, at + 10);
-    const auto crc = Le<std::uint32_t>(b, at + 16);
-    const std::uint64_t csize = Le<std::uint32_t>(b, at + 20);
-    const std::uint64_t usize = Le<std::uint32_t>(b, at + 24);
-    const std::uint64_t name_len = Le<std::uint16_t>(b, at + 28);
-    const std::uint64_t extra_len = Le<std::uint16_t>(b, at + 30);
-    const std::uint64_t comment_len = Le<std::uint16_t>(b, at + 32);
-    const std::uint64_t local = Le<std::uint32_t>(b, at + 42);
-    if (at + 46 + name_len > n) fail("central directory entry " + std::to_string(k) + " is malformed");
-    const std::string name = b.substr(at + 46, name_len);
-    if (!(method == 0 && csize == usize) && method != 8) {
-      fail("entry '" + name + "' uses compression method " + std::to_string(method) +
-           " (policy files store or deflate)");
-    }
-    if (usize > kMaxPolicyBytes) fail("entry '" + name + "' would expand beyond 256 MiB");
-    if (local > n - 30 || Le<std::uint32_t>(b, local) != 0x04034b50u) {
-      fail("entry '" + name + "' has no local header");
-    }
-    const std::uint64_t data =
-        local + 30 + Le<std::uint16_t>(b, local + 26) + Le<std::uint16_t>(b, local + 28);
-    if (data > n || csize > n - data) fail("entry '" + name + "' extends past the end of the file");
-    const auto* bytes = reinterpret_cast<const unsigned char*>(b.data()) + data;
-    std::uint32_t actual = 0;
-    if (method == 0) {
-      actual = io::Crc32(bytes, static_cast<std::size_t>(usize));
-    } else {
-      // Deflated entries (LibTorch compresses its code records): inflate, then check.
-      std::string inflated(static_cast<std::size_t>(usize), '\0');
-      z_stream z{};
-      if (inflateInit2(&z, -MAX_WBITS) != Z_OK) fail("cannot start zlib");
-      z.next_in = const_cast<unsigned char*>(bytes);
-      z.avail_in = static_cast<uInt>(csize);
-      z.next_out = reinterpret_cast<unsigned char*>(inflated.data());
-      z.avail_out = static_cast<uInt>(usize);
-      const int rc = inflate(&z, Z_FINISH);
-      const std::uint64_t produced = z.total_out;
-      inflateEnd(&z);
-      if (rc != Z_STREAM_END || produced != usize) fail("entry '" + name + "' does not inflate");
-      actual = io::Crc32(inflated);
-    }
-    if (actual != crc) {
-      fail("entry '" + name + "' fails its CRC-32 check (stored " + std::to_string(crc) +
-           ", computed " + std::to_string(actual) + "): the file is corrupt");
-    }
-    at += 46 + name_len + extra_len + comment_len;
-  }
-}
-
 // Architecture fields must be in the ranges `train` accepts before any layer is allocated:
 // a width of 0 divides by zero in the initialiser, 4e12 asks for terabytes.
-std::int64_t ArchField(const std::string& path, const torch::Tensor& arch, int index,
+std::int64_t ArchField(const std::string& path, const std::vector<std::int64_t>& arch, int index,
                        const char* name, std::int64_t lo, std::int64_t hi) {
-  const std::int64_t v = arch[index].item<std::int64_t>();
+  const std::int64_t v = arch[index];
   if (v < lo || v > hi) {
     throw io::ConfigError(path + ": architecture." + name + ": value " + std::to_string(v) +
                           " must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   }
   return v;
+}
+
+template <typename T>
+std::vector<T> Elements(const StoredTensor& t) {
+  std::vector<T> v(t.bytes.size() / sizeof(T));
+  std::memcpy(v.data(), t.bytes.data(), v.size() * sizeof(T));
+  return v;
+}
+
+StoredType TypeOf(const torch::Tensor& t) {
+  switch (t.scalar_type()) {
+    case torch::kFloat32: return StoredType::kFloat32;
+    case torch::kFloat64: return StoredType::kFloat64;
+    case torch::kInt64: return StoredType::kInt64;
+    default: throw std::logic_error("policy tensor of type " + std::string(c10::toString(t.scalar_type())));
+  }
 }
 
 }  // namespace
@@ -321,28 +235,31 @@ PolicyNet LoadPolicy(const std::string& path, const EncoderKind* expected) {
   if (!std::filesystem::is_regular_file(path)) {
     throw io::ConfigError(path + ": policy file not found");
   }
-  VerifyZip(path);
-  // Read the architecture first, then build the matching net and load everything.
-  torch::serialize::InputArchive archive;
-  torch::Tensor arch, arch_real;
-  try {
-    archive.load_from(path);
-    archive.read("arch", arch, /*is_buffer=*/true);
-    archive.read("arch_real", arch_real, /*is_buffer=*/true);
-  } catch (const std::exception&) {
+  // Our own reader: no byte of the file reaches LibTorch's deserialiser (policy_file.h).
+  const std::map<std::string, StoredTensor> file = ReadPolicyTensors(path);
+  // Read the architecture first, then build the matching net and copy every tensor in.
+  const auto arch_it = file.find("arch");
+  const auto arch_real_it = file.find("arch_real");
+  if (arch_it == file.end() || arch_real_it == file.end()) {
     throw io::ConfigError(path + ": architecture: no record (not a vertiport policy file)");
   }
-  if (arch.dim() != 1 || arch.scalar_type() != torch::kInt64 || arch.numel() != 9) {
+  const StoredTensor& arch_t = arch_it->second;
+  const StoredTensor& arch_real_t = arch_real_it->second;
+  if (arch_t.sizes.size() != 1 || arch_t.type != StoredType::kInt64 || arch_t.sizes[0] != 9) {
     throw io::ConfigError(path + ": architecture: expected 9 int64 values, got " +
-                          std::to_string(arch.numel()) + " of type " + std::string(c10::toString(arch.scalar_type())));
+                          std::to_string(arch_t.bytes.size() / ElementBytes(arch_t.type)) +
+                          " of type " + ToString(arch_t.type));
   }
-  if (arch_real.dim() != 1 || arch_real.scalar_type() != torch::kFloat64 || arch_real.numel() != 2) {
+  if (arch_real_t.sizes.size() != 1 || arch_real_t.type != StoredType::kFloat64 ||
+      arch_real_t.sizes[0] != 2) {
     throw io::ConfigError(path + ": arch_real: expected 2 float64 values, got " +
-                          std::to_string(arch_real.numel()));
+                          std::to_string(arch_real_t.bytes.size() / ElementBytes(arch_real_t.type)));
   }
-  if (arch[0].item<std::int64_t>() != kFileVersion) {
-    throw io::ConfigError(path + ": architecture.version: value " +
-                          std::to_string(arch[0].item<std::int64_t>()) + " is not supported (1)");
+  const std::vector<std::int64_t> arch = Elements<std::int64_t>(arch_t);
+  const std::vector<double> arch_real = Elements<double>(arch_real_t);
+  if (arch[0] != kFileVersion) {
+    throw io::ConfigError(path + ": architecture.version: value " + std::to_string(arch[0]) +
+                          " is not supported (1)");
   }
   // The same ranges as LoadTrainConfig.
   NetConfig c;
@@ -352,8 +269,8 @@ PolicyNet LoadPolicy(const std::string& path, const EncoderKind* expected) {
   c.hidden2 = static_cast<int>(ArchField(path, arch, 4, "hidden2", 1, 4096));
   c.embedding = static_cast<int>(ArchField(path, arch, 5, "embedding", 1, 1024));
   c.nno_k = static_cast<int>(ArchField(path, arch, 6, "nno_k", 1, 64));
-  c.sensing_range = arch_real[0].item<double>();
-  c.init_log_std = arch_real[1].item<double>();
+  c.sensing_range = arch_real[0];
+  c.init_log_std = arch_real[1];
   if (!(std::isfinite(c.sensing_range) && c.sensing_range > 0.0 && c.sensing_range <= 1e4)) {
     throw io::ConfigError(path + ": architecture.sensing_range: value " +
                           std::to_string(c.sensing_range) + " must be in (0, 1e4] m");
@@ -365,39 +282,41 @@ PolicyNet LoadPolicy(const std::string& path, const EncoderKind* expected) {
     throw io::ConfigError(path + ": is a " + ToString(c.encoder) + " policy, not a " +
                           ToString(*expected) + " policy");
   }
-  if (arch[7].item<std::int64_t>() != core::kEgoFeatures ||
-      arch[8].item<std::int64_t>() != core::kEntityFeatures) {
-    throw io::ConfigError(path + ": trained for observations of " +
-                          std::to_string(arch[7].item<std::int64_t>()) + " ego / " +
-                          std::to_string(arch[8].item<std::int64_t>()) +
-                          " entity features; this build has " + std::to_string(core::kEgoFeatures) +
-                          " / " + std::to_string(core::kEntityFeatures));
+  if (arch[7] != core::kEgoFeatures || arch[8] != core::kEntityFeatures) {
+    throw io::ConfigError(path + ": trained for observations of " + std::to_string(arch[7]) +
+                          " ego / " + std::to_string(arch[8]) + " entity features; this build has " +
+                          std::to_string(core::kEgoFeatures) + " / " +
+                          std::to_string(core::kEntityFeatures));
   }
   PolicyNet net(c);
-  // torch::load replaces each tensor by the file's without comparing shapes: remember them.
-  std::vector<std::pair<std::string, torch::Tensor>> expected_tensors;
-  for (const auto& p : net->named_parameters()) expected_tensors.emplace_back(p.key(), torch::empty_like(p.value()));
-  for (const auto& p : net->named_buffers()) expected_tensors.emplace_back(p.key(), torch::empty_like(p.value()));
-  try {
-    torch::load(net, path);
-  } catch (const c10::Error& e) {
-    throw io::ConfigError(path + ": tensors: do not match the architecture record (" +
-                          FirstLine(e.what_without_backtrace()) + ")");
-  }
-  std::map<std::string, torch::Tensor> loaded;
-  for (const auto& p : net->named_parameters()) loaded[p.key()] = p.value();
-  for (const auto& p : net->named_buffers()) loaded[p.key()] = p.value();
-  for (const auto& [name, want] : expected_tensors) {
-    const torch::Tensor& got = loaded.at(name);
-    if (got.sizes() != want.sizes() || got.scalar_type() != want.scalar_type()) {
-      throw io::ConfigError(path + ": " + name + ": shape " + c10::str(got.sizes()) + " of " +
-                            c10::toString(got.scalar_type()) + ", the architecture needs " +
-                            c10::str(want.sizes()) + " of " + c10::toString(want.scalar_type()));
+  std::vector<std::pair<std::string, torch::Tensor>> tensors;
+  for (const auto& p : net->named_parameters()) tensors.emplace_back(p.key(), p.value());
+  for (const auto& p : net->named_buffers()) tensors.emplace_back(p.key(), p.value());
+  if (file.size() != tensors.size()) {
+    for (const auto& [name, t] : file) {
+      if (std::none_of(tensors.begin(), tensors.end(), [&name = name](const auto& p) { return p.first == name; })) {
+        throw io::ConfigError(path + ": " + name + ": not a tensor of this architecture");
+      }
     }
-    if (got.is_floating_point() && !torch::isfinite(got).all().item<bool>()) {
+  }
+  torch::NoGradGuard no_grad;
+  for (auto& [name, tensor] : tensors) {
+    const auto it = file.find(name);
+    if (it == file.end()) throw io::ConfigError(path + ": " + name + ": missing");
+    const StoredTensor& got = it->second;
+    if (got.sizes != tensor.sizes().vec() || got.type != TypeOf(tensor)) {
+      throw io::ConfigError(path + ": " + name + ": shape " + c10::str(c10::IntArrayRef(got.sizes)) +
+                            " of " + ToString(got.type) + ", the architecture needs " +
+                            c10::str(tensor.sizes()) + " of " + ToString(TypeOf(tensor)));
+    }
+    // Same sizes and type as a contiguous CPU tensor: the bytes are its elements.
+    TORCH_INTERNAL_ASSERT(tensor.is_contiguous());
+    std::memcpy(tensor.data_ptr(), got.bytes.data(), got.bytes.size());
+    if (tensor.is_floating_point() && !torch::isfinite(tensor).all().item<bool>()) {
       throw io::ConfigError(path + ": " + name + ": holds NaN or infinite values");
     }
   }
+  std::map<std::string, torch::Tensor> loaded(tensors.begin(), tensors.end());
   for (const char* var : {"ego_var", "ent_var", "ego_count", "ent_count"}) {
     if ((loaded.at(var) < 0).any().item<bool>()) {
       throw io::ConfigError(path + ": " + var + ": holds negative values (a variance or count)");
