@@ -1,18 +1,26 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets of tests/fuzz with Debian's clang (ASan + UBSan + coverage) into
-# ${VP_FUZZ_BUILD_DIR:-build-fuzz} and runs each for ${VP_FUZZ_SECONDS:-30} s from its committed
+# ${VP_FUZZ_BUILD_DIR:-build-fuzz} and runs each for ${VP_FUZZ_SECONDS:-10} s from its committed
 # seed corpus tests/fuzz/corpus/<target>/ (new inputs go to a scratch directory, not the
 # repository). A crash, sanitizer report, timeout or leak fails the script; the input that did
 # it is left in the build directory (crash-*, timeout-*) to become a regression test.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build_dir="${VP_FUZZ_BUILD_DIR:-build-fuzz}"
-seconds="${VP_FUZZ_SECONDS:-30}"
+# Seconds per target, for CI (.ci/run), which must stay under 40 min = 2400 s on this 2-core
+# machine. The last CI run took 2206 s with the 4 targets then, x 30 s (the figure in issue
+# 10's task). Measured here on 2026-12-17 (load 4-8 from other jobs), added since: coverage in
+# the project's libraries, +12 s of build (cold, 1 job: 109 s against 97 s); the two LibTorch
+# targets' build, with a cold ccache (CCACHE_DISABLE=1, 2 jobs) 234 s, with a warm one 4 s. A
+# fresh clone builds cold here (ccache's hash_dir puts the working directory into the hash of
+# -g compiles). 6 targets x S s: 2206 - 4*30 + 12 + 234 + 6*S < 2400 needs S < 11.3; S = 10
+# gives 2392 s (39.9 min, at the limit), 2162 s warm. Longer runs by hand:
+# VP_FUZZ_SECONDS=300 bash scripts/run-fuzz.sh.
+seconds="${VP_FUZZ_SECONDS:-10}"
 command -v clang++ >/dev/null || { echo "run-fuzz: clang++ not installed (apt-get install clang)"; exit 1; }
-# The LibTorch targets (train YAML, policy loader) need clang to compile torch sources: opt in
-# with VP_FUZZ_TORCH=1 (not yet run on this machine).
 targets=(fuzz_point_line fuzz_vertiport_yaml fuzz_scenario_yaml fuzz_demonstrations)
-[ "${VP_FUZZ_TORCH:-0}" = 1 ] && targets+=(fuzz_train_yaml fuzz_policy)
+# The LibTorch targets (train YAML, policy loader); VP_FUZZ_TORCH=0 leaves them out.
+[ "${VP_FUZZ_TORCH:-1}" = 1 ] && targets+=(fuzz_train_yaml fuzz_policy)
 bash scripts/install-deps.sh
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
