@@ -13,6 +13,11 @@ namespace vp::learning {
 namespace {
 
 constexpr std::uint64_t kMaxPolicyBytes = 256u << 20;
+// The pickle of a policy is a few KB and its names are short; these bounds keep the reader's
+// memory and time linear in a small input (the arena holds one value per opcode).
+constexpr std::uint64_t kMaxPickleBytes = 1u << 20;
+constexpr std::size_t kMaxNameBytes = 256;
+constexpr std::size_t kMaxEntries = 10000;
 
 template <typename T>
 T Le(const std::string& b, std::uint64_t at) {
@@ -121,7 +126,7 @@ std::map<std::string, std::string> ReadZip(const std::string& path) {
 // `__torch__[...].Module` whose state maps attribute names to submodules, tensors
 // (torch._utils._rebuild_tensor_v2 of a persistent storage id) or the `training` flag. Values
 // live in an arena and the memo holds indices, so a shared or even cyclic value costs nothing;
-// the walk that flattens the tree is bounded in depth and in entries.
+// the walk that flattens the tree is bounded in depth, entries and name length.
 
 struct Value {
   enum Kind { kNone, kBool, kInt, kString, kTuple, kDict, kGlobal, kObject, kStorage, kTensor };
@@ -238,10 +243,11 @@ class Unpickler {
     if (depth > 8) Fail("modules nested deeper than 8");
     const Value& state = arena_[obj.v[0]];
     for (std::size_t i = 0; i + 1 < state.v.size(); i += 2) {
-      if (++entries_ > 100000) Fail("more than 100000 module entries");
+      if (++entries_ > kMaxEntries) Fail("more than " + std::to_string(kMaxEntries) + " module entries");
       const Value& key = arena_[state.v[i]];
       const std::size_t value = state.v[i + 1];
       if (key.kind != Value::kString) Fail("module " + prefix + ": attribute name is a " + KindName(key.kind));
+      if (key.s.size() > kMaxNameBytes) Fail("attribute name of " + std::to_string(key.s.size()) + " bytes");
       const std::string name = prefix + key.s;
       switch (arena_[value].kind) {
         case Value::kTensor:
@@ -301,6 +307,8 @@ class Unpickler {
     if (marks_.empty()) Fail("no MARK");
     const std::size_t start = marks_.back();
     marks_.pop_back();
+    // Values pushed before the MARK may have been popped since (a REDUCE right after it).
+    if (start > stack_.size()) Fail("MARK above the stack");
     return start;
   }
   // LibTorch's writer numbers memo entries in order; a later index would grow the memo.
@@ -397,10 +405,15 @@ std::map<std::string, StoredTensor> ReadPolicyTensors(const std::string& path) {
     }
   }
   if (!pickle) throw io::ConfigError(path + ": data.pkl: no such record (not a LibTorch archive)");
+  if (pickle->size() > kMaxPickleBytes) {
+    throw io::ConfigError(path + ": data.pkl: record of " + std::to_string(pickle->size()) +
+                          " bytes exceeds 1 MiB");
+  }
   Unpickler u(path, *pickle);
   std::map<std::string, std::size_t> found;
   u.Flatten(u.Run(), "", 0, &found);
   std::map<std::string, StoredTensor> out;
+  std::uint64_t copied = 0;  // tensors may share a storage: bound the copies, not the records
   for (const auto& [name, k] : found) {
     auto fail = [&path, &tensor = name](const std::string& what) {
       throw io::ConfigError(path + ": " + tensor + ": " + what);
@@ -429,6 +442,8 @@ std::map<std::string, StoredTensor> ReadPolicyTensors(const std::string& path) {
       numel = s == 0 ? 0 : (numel > storage.i / s ? storage.i + 1 : numel * s);
     }
     if (t.i < 0 || numel > storage.i || t.i > storage.i - numel) fail("elements outside its storage");
+    copied += std::uint64_t(numel * element);
+    if (copied > kMaxPolicyBytes) fail("tensors of more than 256 MiB in all");
     // Sizes and strides are at most the storage's numel (< 2^28 elements): no overflow.
     std::int64_t expected_stride = 1;
     for (std::size_t d = sizes.size(); d-- > 0;) {

@@ -132,5 +132,18 @@ int main(int argc, char** argv) {
   memo.replace(put + 7, 5, std::string("r\x00\x00\x00\x40", 5));
   vp::fuzz::RepairStoredCrcs(&memo);
   Write("bad_memo_index.pt", memo);
+  // The pickle's start (GLOBAL, BINPUT 0, EMPTY_TUPLE, NEWOBJ) rewritten in as many bytes to
+  // GLOBAL, EMPTY_TUPLE, MARK, NEWOBJ, TUPLE: NEWOBJ pops the two values below the MARK, so the
+  // TUPLE's MARK lies above the stack.
+  std::string mark = bytes;
+  const std::string head = std::string("\x80\x02") + "c__torch__\nModule\n";
+  const auto pkl = mark.find(head + "q\x00)\x81");
+  if (pkl == std::string::npos) {
+    std::fprintf(stderr, "make_policy_corpus: no pickle start in %s\n", good.c_str());
+    return 1;
+  }
+  mark.replace(pkl + head.size(), 4, ")(\x81t");
+  vp::fuzz::RepairStoredCrcs(&mark);
+  Write("bad_pickle_mark.pt", mark);
   return 0;
 }

@@ -67,6 +67,7 @@ TEST(FuzzCorpusTest, PolicySeedsLoadOrAreRefusedAtTheirCheck) {
       {"bad_not_zip.pt", "zip container"},
       // LibTorch's unpickler would allocate a memo of 2^30 entries (16 GB): ours refuses it.
       {"bad_memo_index.pt", "data.pkl: memo index 1073741824 out of order"},
+      {"bad_pickle_mark.pt", "data.pkl: MARK above the stack"},
       // Found by fuzz_policy (out-of-memory in LibTorch's Unpickler::setInput, 22 GB), CRC repaired.
       {"regression-b428ee7d.pt", "data.pkl: memo index 1389819799 out of order"},
   };
