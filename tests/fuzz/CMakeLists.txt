@@ -1,7 +1,10 @@
 # libFuzzer targets (clang only: scripts/run-fuzz.sh configures a clang build with -DVP_FUZZ=ON).
 # The top-level CMakeLists.txt builds every project library with the same ASan/UBSan flags and
 # libFuzzer's coverage feedback (-fsanitize=fuzzer-no-link); prebuilt libraries (LibTorch,
-# yaml-cpp, ...) are linked uninstrumented.
+# yaml-cpp, ...) are linked uninstrumented. That includes the torch-including learning/ sources:
+# LibTorch 1.13's headers compile under clang 14 with these flags, and its inline code compiled
+# into them gave no sanitizer report in the runs (README, Hardening); libtorch itself is
+# Debian's GCC build, uninstrumented, so ASan checks our code's accesses, not its.
 function(vp_add_fuzzer name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
