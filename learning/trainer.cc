@@ -423,16 +423,6 @@ std::string Serialize(const T& value) {
   return bytes.str();
 }
 
-void WriteDurably(const fs::path& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  out.close();
-  std::string why = "write failed (no space left on device?)";
-  if (out.fail() || !io::SyncPath(path.string(), &why)) {
-    throw std::runtime_error(path.string() + ": cannot write checkpoint file (" + why + ")");
-  }
-}
-
 std::string StateJson(const core::Rng& rng, const TrainerState& st) {
   nlohmann::json j;
   j["iteration"] = st.iteration;
@@ -478,7 +468,7 @@ void SaveCheckpoint(const std::string& dir, const std::vector<std::pair<std::str
   manifest["iteration"] = iteration;
   try {
     for (const auto& [file, bytes] : files) {
-      WriteDurably(tmp / file, bytes);
+      io::WriteFileDurably((tmp / file).string(), bytes);
       manifest["files"][file] = {{"bytes", bytes.size()}, {"crc32", io::Crc32(bytes)}};
     }
   } catch (...) {
@@ -626,7 +616,7 @@ std::vector<T> GetVector(const std::string& b, std::size_t* at) {
   *at += sizeof(n);
   if (n > (b.size() - *at) / sizeof(T)) throw std::runtime_error("truncated");
   std::vector<T> v(n);
-  std::memcpy(v.data(), b.data() + *at, n * sizeof(T));
+  if (n > 0) std::memcpy(v.data(), b.data() + *at, n * sizeof(T));  // data() may be null
   *at += n * sizeof(T);
   return v;
 }

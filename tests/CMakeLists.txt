@@ -81,47 +81,36 @@ add_test(NAME viewer_browser_test
                  ${VP_WEB_NODE_MODULES} ${VP_VIEWER_JS} ${PROJECT_SOURCE_DIR})
 set_tests_properties(viewer_browser_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
 
-# The binary against hostile inputs, one group per class of failure (tests/cli/hostile_inputs.sh).
-if(TARGET vertiport)
-  add_test(NAME bench_cli_test
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/bench/bench_cli_test.sh $<TARGET_FILE:vertiport>
+# The binary end to end: a script tests/<script> given the binary (and `mpi <mpirun>` for the
+# same script under 2 MPI ranks, which must write what one process writes).
+find_package(MPI COMPONENTS CXX QUIET)
+function(vp_add_cli_test name script)
+  add_test(NAME ${name}_cli_test
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script} $<TARGET_FILE:vertiport>
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  # 2 MPI ranks write what one process writes (Open MPI from Debian; skipped without it).
-  find_package(MPI COMPONENTS CXX QUIET)
-  if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
-    add_test(NAME bench_mpi_test
-             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/bench/bench_cli_test.sh $<TARGET_FILE:vertiport>
-                     mpi ${MPIEXEC_EXECUTABLE}
+  set_tests_properties(${name}_cli_test PROPERTIES TIMEOUT 600)
+  if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)  # Open MPI from Debian; skipped without it
+    add_test(NAME ${name}_mpi_test
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script} $<TARGET_FILE:vertiport> mpi ${MPIEXEC_EXECUTABLE}
              WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    set_tests_properties(bench_mpi_test PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+    set_tests_properties(${name}_mpi_test PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
     if(VP_SANITIZE)
       # Open MPI's runtime keeps what MPI_Init allocates (in its dlopen'ed components, whose
       # frames LSan cannot name after unloading) until exit, so leak checking is off for the
-      # ranks; the same bench code runs leak-checked in one process in bench_cli_test.
-      set_tests_properties(bench_mpi_test PROPERTIES ENVIRONMENT
+      # ranks; the same code runs leak-checked in one process in the _cli_test.
+      set_tests_properties(${name}_mpi_test PROPERTIES ENVIRONMENT
         "ASAN_OPTIONS=halt_on_error=1:detect_leaks=0:detect_stack_use_after_return=0")
     endif()
   endif()
+endfunction()
+
+if(TARGET vertiport)
+  vp_add_cli_test(bench apps/bench/bench_cli_test.sh)
   if(TARGET vp::federated)
-    # FedAvg end to end: a lost client left out, resume after a stop and a kill, bad files.
-    add_test(NAME federated_cli_test
-             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/federated/federated_cli_test.sh $<TARGET_FILE:vertiport>
-             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    set_tests_properties(federated_cli_test PROPERTIES TIMEOUT 600)
-    if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
-      # 2 ranks give the bytes of one process.
-      add_test(NAME federated_mpi_test
-               COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/federated/federated_cli_test.sh $<TARGET_FILE:vertiport>
-                       mpi ${MPIEXEC_EXECUTABLE}
-               WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-      set_tests_properties(federated_mpi_test PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
-      if(VP_SANITIZE)
-        # As bench_mpi_test: Open MPI keeps MPI_Init's allocations until exit.
-        set_tests_properties(federated_mpi_test PROPERTIES ENVIRONMENT
-          "ASAN_OPTIONS=halt_on_error=1:detect_leaks=0:detect_stack_use_after_return=0")
-      endif()
-    endif()
+    # FedAvg: a lost client left out, resume after a stop and a kill, bad files.
+    vp_add_cli_test(federated apps/federated/federated_cli_test.sh)
   endif()
+  # Hostile inputs, one group per class of failure.
   add_test(NAME cli_hostile_inputs
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile_inputs.sh $<TARGET_FILE:vertiport>
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

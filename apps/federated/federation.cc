@@ -208,7 +208,7 @@ class Reader {
     const auto n = Get<std::uint64_t>();
     if (n > (b_.size() - at_) / sizeof(T)) throw std::invalid_argument("federated message: truncated");
     std::vector<T> v(n);
-    std::memcpy(v.data(), b_.data() + at_, n * sizeof(T));
+    if (n > 0) std::memcpy(v.data(), b_.data() + at_, n * sizeof(T));  // data() may be null
     at_ += n * sizeof(T);
     return v;
   }
@@ -347,16 +347,6 @@ struct Local {
   std::unique_ptr<learning::LocalTrainer> trainer;
 };
 
-void WriteDurably(const fs::path& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  out.close();
-  std::string why = "write failed (no space left on device?)";
-  if (out.fail() || !io::SyncPath(path.string(), &why)) {
-    throw std::runtime_error(path.string() + ": cannot write checkpoint file (" + why + ")");
-  }
-}
-
 // rounds/<r>/ holds every client's trainer files, the global policy and the log so far; the
 // manifest federation.json, written last, names it with each file's size and CRC-32 (the
 // scheme of the trainer's own checkpoints: a kill at any instruction leaves a complete one).
@@ -374,7 +364,7 @@ void SaveRound(const std::string& dir, int round,
   try {
     for (const auto& [file, bytes] : files) {
       fs::create_directories((tmp / file).parent_path());
-      WriteDurably(tmp / file, bytes);
+      io::WriteFileDurably((tmp / file).string(), bytes);
       manifest["files"][file] = {{"bytes", bytes.size()}, {"crc32", io::Crc32(bytes)}};
     }
   } catch (...) {

@@ -65,6 +65,16 @@ void SyncParentDirectory(const std::string& path) {
   SyncPath(parent.string(), nullptr);  // best effort: some file systems refuse fsync on dirs
 }
 
+void WriteFileDurably(const std::string& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  out.close();
+  std::string why = "write failed (no space left on device?)";
+  if (out.fail() || !SyncPath(path, &why)) {
+    throw std::runtime_error(path + ": cannot write checkpoint file (" + why + ")");
+  }
+}
+
 void WriteFileAtomically(const std::string& path, const std::string& contents) {
   AtomicFile file(path, std::ios::binary);
   file.stream() << contents;

@@ -37,6 +37,10 @@ void SyncParentDirectory(const std::string& path);
 /// Writes a whole string atomically.
 void WriteFileAtomically(const std::string& path, const std::string& contents);
 
+/// Writes `bytes` to `path` (in place) and fsync()s it; throws std::runtime_error naming the
+/// file if any step fails (a checkpoint file inside a staging directory that is renamed later).
+void WriteFileDurably(const std::string& path, const std::string& bytes);
+
 /// Creates `dir` (and parents) if needed and checks it is writable; throws ConfigError naming
 /// the dir (an output directory that cannot be written is bad input).
 void EnsureWritableDirectory(const std::string& dir);
