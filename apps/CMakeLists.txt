@@ -7,13 +7,14 @@ endif()
 file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_command.cc)
 add_executable(vertiport main.cc controller_factory.cc ${command_sources})
 target_include_directories(vertiport PRIVATE ${PROJECT_SOURCE_DIR})
-# Open MPI first: Debian's sequential MUMPS (under Ipopt) exports stub MPI_Init and
-# MPI_Comm_rank, and whichever library comes first among the binary's own dependencies
+# Open MPI first on the link line: Debian's sequential MUMPS (under Ipopt) exports stub
+# MPI_Init and MPI_Comm_rank, and whichever of the binary's own dependencies comes first
 # provides them (the sanitized build links libdmumps_seq directly, and its stubs then won).
+# A link option, since CMake's ordering puts a library after everything that depends on it.
 set(MPI_CXX_SKIP_MPICXX ON)
 find_package(MPI COMPONENTS CXX QUIET)
-if(MPI_CXX_FOUND)
-  target_link_libraries(vertiport PRIVATE MPI::MPI_CXX)
+if(MPI_CXX_FOUND AND MPI_mpi_LIBRARY)
+  target_link_options(vertiport BEFORE PRIVATE "${MPI_mpi_LIBRARY}")
 endif()
 target_link_libraries(vertiport PRIVATE vp::geometry vp::geometry_exact vp::core vp::planners vp::bench CLI11::CLI11)
 if(TARGET vp::safety)
