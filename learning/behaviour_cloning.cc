@@ -1,6 +1,7 @@
 #include "learning/behaviour_cloning.h"
 
 #include "core/demonstrations.h"
+#include "learning/data_parallel.h"
 
 #include <chrono>
 #include <numeric>
@@ -14,7 +15,8 @@ BcReport BehaviourClone(PolicyNet& net, const DemoSet& demos, const TrainConfig&
   report.samples = static_cast<std::int64_t>(demos.size());
   if (demos.size() == 0) return report;
   if (update_normalizer) net->UpdateNormalizer(MakeBatch(demos.obs));
-  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(config.bc_learning_rate));
+  const std::vector<torch::Tensor> params = net->parameters();
+  torch::optim::Adam opt(params, torch::optim::AdamOptions(config.bc_learning_rate));
   std::vector<int> order(demos.size());
   std::iota(order.begin(), order.end(), 0);
   for (int epoch = 0; epoch < config.bc_epochs; ++epoch) {
@@ -28,14 +30,24 @@ BcReport BehaviourClone(PolicyNet& net, const DemoSet& demos, const TrainConfig&
       for (std::size_t k = 0; k < rows.size(); ++k) {
         std::copy(&demos.actions[3 * rows[k]], &demos.actions[3 * rows[k]] + 3, &target[3 * k]);
       }
-      const torch::Tensor mean = net->Forward(MakeBatch(demos.obs, rows)).first;
-      const torch::Tensor loss =
-          (mean - torch::from_blob(target.data(), {static_cast<std::int64_t>(rows.size()), 3})).pow(2).sum(1).mean();
+      // Shards of the minibatch side by side (data_parallel.h), each loss its share of the mean.
+      const ShardPlan plan(static_cast<std::int64_t>(rows.size()), config.threads);
+      std::vector<double> losses(plan.count());
+      std::vector<std::vector<torch::Tensor>> grads(plan.count());
+      RunShards(plan.count(), [&](int k) {
+        const std::int64_t b = plan.begin(k), e = plan.end(k);
+        const torch::Tensor mean =
+            net->Forward(MakeBatch(demos.obs, std::vector<int>(rows.begin() + b, rows.begin() + e))).first;
+        torch::Tensor loss = (mean - torch::from_blob(target.data() + 3 * b, {e - b, 3})).pow(2).sum(1).mean();
+        losses[k] = loss.item<double>();
+        if (plan.count() > 1) loss = loss * (double(e - b) / double(rows.size()));
+        grads[k] = Gradients(loss, params);
+      });
       opt.zero_grad();
-      loss.backward();
-      torch::nn::utils::clip_grad_norm_(net->parameters(), config.max_grad_norm * 10.0);
+      SetSummedGradients(params, grads);
+      torch::nn::utils::clip_grad_norm_(params, config.max_grad_norm * 10.0);
       opt.step();
-      sum += loss.item<double>() * rows.size();
+      for (int k = 0; k < plan.count(); ++k) sum += losses[k] * plan.size(k);
       count += rows.size();
     }
     const double mse = sum / std::max<std::int64_t>(count, 1);

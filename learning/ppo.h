@@ -77,6 +77,9 @@ struct PpoSettings {
   double target_kl = 0.0;
   double log_std_min = -20.0, log_std_max = 2.0;  ///< bounds kept after every step
   bool critic_only = false;    ///< move only the value head (critic warm-up)
+  /// Each minibatch is split into this many shards whose gradients are computed side by side,
+  /// one thread each (learning/data_parallel.h); 1: the whole minibatch on the calling thread.
+  int shards = 1;
 };
 
 struct PpoStats {
@@ -98,6 +101,7 @@ struct PhaseTimes {
   double forward = 0.0;   ///< PPO update: forward pass and loss
   double backward = 0.0;  ///< PPO update: backward pass and gradient clipping
   double optimise = 0.0;  ///< PPO update: Adam steps
+  std::int64_t agents = 0, entities = 0;  ///< rollout agent rows and the entities they saw
   double Total() const { return simulate + observe + infer + forward + backward + optimise; }
 };
 

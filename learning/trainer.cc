@@ -8,6 +8,7 @@
 #include "core/base/rng.h"
 #include "core/simulator.h"
 #include "learning/behaviour_cloning.h"
+#include "learning/data_parallel.h"
 #include "learning/policy_net.h"
 #include "learning/ppo.h"
 
@@ -23,6 +24,7 @@
 #include <iostream>
 #include <numeric>
 #include <sstream>
+#include <tuple>
 #include <unistd.h>
 
 namespace vp::learning {
@@ -72,9 +74,28 @@ void Project(float* a, double a_max) {
   }
 }
 
+// The net's forward pass on `rows` of `obs`, split into up to `shards` run side by side and
+// concatenated in row order. Below kMinRowsPerShard rows a part costs more in per-operation
+// overhead and thread start than it saves (measured on a rollout step of 96 agents).
+constexpr std::int64_t kMinRowsPerShard = 128;
+
+std::pair<torch::Tensor, torch::Tensor> ShardedForward(PolicyNet& net, const core::Observation& obs,
+                                                       const std::vector<int>& rows, int shards) {
+  const auto n = static_cast<std::int64_t>(rows.size());
+  const ShardPlan plan(n, static_cast<int>(std::min<std::int64_t>(shards, n / kMinRowsPerShard)));
+  if (plan.count() == 1) return net->Forward(MakeBatch(obs, rows));
+  std::vector<torch::Tensor> means(plan.count()), values(plan.count());
+  RunShards(plan.count(), [&](int k) {
+    std::tie(means[k], values[k]) =
+        net->Forward(MakeBatch(obs, std::vector<int>(rows.begin() + plan.begin(k), rows.begin() + plan.end(k))));
+  });
+  return {torch::cat(means), torch::cat(values)};
+}
+
 // Plays episodes [first, first + count) of `seed` to completion with the stochastic policy.
 void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed,
-                    std::int64_t first, int count, core::Rng* rng, Rollout* out, PhaseTimes* times) {
+                    std::int64_t first, int count, int shards, core::Rng* rng, Rollout* out,
+                    PhaseTimes* times) {
   torch::NoGradGuard no_grad;
   const int num_uavs = model.config().num_uavs;
   core::ObservationOptions obs_options;
@@ -104,7 +125,9 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
     std::vector<int> rows(step_agent.size());
     std::iota(rows.begin(), rows.end(), static_cast<int>(base));
     times->observe += Seconds(t, &t);
-    auto [mean, value] = net->Forward(MakeBatch(out->obs, rows));
+    times->agents += static_cast<std::int64_t>(rows.size());
+    times->entities += out->obs.entity_offset.back() - out->obs.entity_offset[base];
+    auto [mean, value] = ShardedForward(net, out->obs, rows, shards);
     mean = mean.contiguous();
     const torch::Tensor std = torch::exp(net->log_std).contiguous();
     const float* m = mean.data_ptr<float>();
@@ -181,7 +204,7 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
 }
 
 // Old log-probabilities and values under the current (just updated) normaliser.
-void Reevaluate(PolicyNet& net, Rollout* r) {
+void Reevaluate(PolicyNet& net, int shards, Rollout* r) {
   torch::NoGradGuard no_grad;
   const std::int64_t n = static_cast<std::int64_t>(r->size());
   const std::int64_t chunk = 4096;
@@ -189,7 +212,7 @@ void Reevaluate(PolicyNet& net, Rollout* r) {
     const std::int64_t hi = std::min(n, lo + chunk);
     std::vector<int> rows(hi - lo);
     std::iota(rows.begin(), rows.end(), static_cast<int>(lo));
-    auto [mean, value] = net->Forward(MakeBatch(r->obs, rows));
+    auto [mean, value] = ShardedForward(net, r->obs, rows, shards);
     const torch::Tensor u = torch::from_blob(r->actions.data() + 3 * lo, {hi - lo, 3});
     const torch::Tensor logp = GaussianLogProb(u, mean, net->log_std).contiguous();
     std::copy(logp.data_ptr<float>(), logp.data_ptr<float>() + (hi - lo), r->logp.begin() + lo);
@@ -299,6 +322,7 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Optimizer& opt, torch::optim::O
   std::vector<int> order(n);
   std::iota(order.begin(), order.end(), 0);
   double kl_sum = 0.0, clip_sum = 0.0;
+  const std::vector<torch::Tensor> all_params = net->parameters(), critic_params = net->critic_parameters();
   for (int epoch = 0; epoch < s.epochs && !stats.diverged && !stats.stopped_early; ++epoch) {
     ++stats.epochs_run;
     rng->Shuffle(order.begin(), order.end());
@@ -308,7 +332,6 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Optimizer& opt, torch::optim::O
       auto t = Clock::now();
       const int hi = std::min(n, lo + s.minibatch);
       std::vector<int> rows(order.begin() + lo, order.begin() + hi);
-      const ObsBatch batch = MakeBatch(r.obs, rows);
       const auto m = static_cast<std::int64_t>(rows.size());
       std::vector<float> u(3 * m), lp(m), adv(m), ret(m), v_old(m);
       for (std::int64_t k = 0; k < m; ++k) {
@@ -320,41 +343,76 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Optimizer& opt, torch::optim::O
       }
       torch::Tensor adv_t = torch::from_blob(adv.data(), {m});
       if (m > 1) adv_t = (adv_t - adv_t.mean()) / (adv_t.std() + 1e-8);
-      auto [mean, value] = net->Forward(batch);
-      const torch::Tensor logp = GaussianLogProb(torch::from_blob(u.data(), {m, 3}), mean, net->log_std);
-      const PpoLoss loss = ComputePpoLoss(logp, torch::from_blob(lp.data(), {m}), adv_t, value,
-                                          torch::from_blob(ret.data(), {m}), net->log_std, s.clip,
-                                          s.value_coef, s.entropy_coef,
-                                          torch::from_blob(v_old.data(), {m}), s.value_clip);
-      if (!torch::isfinite(loss.total).item<bool>()) {
+      // Each shard's loss is its share of the minibatch mean, so the summed gradients are the
+      // minibatch's; the entropy term (parameters only) is counted once, in shard 0.
+      const ShardPlan plan(m, s.shards);
+      const std::vector<torch::Tensor>& params = s.critic_only ? critic_params : all_params;
+      std::vector<PpoLoss> losses(plan.count());
+      std::vector<torch::Tensor> objectives(plan.count());
+      std::vector<std::vector<torch::Tensor>> grads(plan.count());
+      double shard0_forward = 0.0, shard0_backward = 0.0;
+      RunShards(plan.count(), [&](int k) {
+        auto tk = Clock::now();
+        const std::int64_t b = plan.begin(k), e = plan.end(k);
+        auto [mean, value] = net->Forward(MakeBatch(r.obs, std::vector<int>(rows.begin() + b, rows.begin() + e)));
+        const torch::Tensor logp =
+            GaussianLogProb(torch::from_blob(u.data() + 3 * b, {e - b, 3}), mean, net->log_std);
+        PpoLoss& loss = losses[k];
+        loss = ComputePpoLoss(logp, torch::from_blob(lp.data() + b, {e - b}), adv_t.slice(0, b, e), value,
+                              torch::from_blob(ret.data() + b, {e - b}), net->log_std, s.clip,
+                              s.value_coef, s.entropy_coef, torch::from_blob(v_old.data() + b, {e - b}),
+                              s.value_clip);
+        torch::Tensor& objective = objectives[k];
+        if (plan.count() == 1) {
+          objective = s.critic_only ? loss.value : loss.total;
+        } else {
+          const double share = double(e - b) / double(m);
+          objective = s.critic_only ? share * loss.value : share * (loss.policy + s.value_coef * loss.value);
+          if (k == 0 && !s.critic_only) objective = objective - s.entropy_coef * loss.entropy;
+        }
+        if (k == 0) shard0_forward = Seconds(tk, &tk);
+        if (!torch::isfinite(loss.total).item<bool>()) return;  // no gradients from it
+        grads[k] = Gradients(objective, params);
+        if (k == 0) shard0_backward = Seconds(tk, &tk);
+      });
+      const bool finite = std::all_of(grads.begin(), grads.end(),
+                                      [](const std::vector<torch::Tensor>& g) { return !g.empty(); });
+      if (!finite) {
         stats.diverged = true;
         break;
       }
+      // Shard 0's split of its own time between forward and backward stands for the whole
+      // parallel section's.
+      const double parallel = Seconds(t, &t);
+      const double shard0 = shard0_forward + shard0_backward;
+      times->forward += shard0 > 0.0 ? parallel * shard0_forward / shard0 : 0.0;
       opt.zero_grad();
       critic_opt.zero_grad();
-      times->forward += Seconds(t, &t);
+      SetSummedGradients(params, grads);
+      torch::nn::utils::clip_grad_norm_(params, s.max_grad_norm);
+      times->backward += (shard0 > 0.0 ? parallel * shard0_backward / shard0 : parallel) + Seconds(t, &t);
       if (s.critic_only) {
         // Only the value head moves: the shared encoder and the actor stay as they are.
-        loss.value.backward();
-        torch::nn::utils::clip_grad_norm_(net->critic_parameters(), s.max_grad_norm);
-        times->backward += Seconds(t, &t);
         critic_opt.step();
       } else {
-        loss.total.backward();
-        torch::nn::utils::clip_grad_norm_(net->parameters(), s.max_grad_norm);
-        times->backward += Seconds(t, &t);
         opt.step();
         torch::NoGradGuard no_grad;
         net->log_std.clamp_(s.log_std_min, s.log_std_max);
       }
       times->optimise += Seconds(t, &t);
       ++stats.minibatches;
-      const double kl = loss.approx_kl.item<double>();
+      double kl = 0.0, clip_fraction = 0.0, value_loss = 0.0;
+      for (int k = 0; k < plan.count(); ++k) {
+        const double share = double(plan.size(k)) / double(m);
+        kl += share * losses[k].approx_kl.item<double>();
+        clip_fraction += share * losses[k].clip_fraction.item<double>();
+        value_loss += share * losses[k].value.item<double>();
+      }
       kl_sum += kl;
-      clip_sum += loss.clip_fraction.item<double>();
+      clip_sum += clip_fraction;
       epoch_kl += kl;
       ++epoch_steps;
-      stats.value_loss = loss.value.item<double>();
+      stats.value_loss = value_loss;
       if (s.target_kl > 0.0 && !s.critic_only && kl > 1.5 * s.target_kl) {
         stats.stopped_early = true;
         break;
@@ -378,9 +436,11 @@ void PrintTimeShares(const PhaseTimes& t) {
   if (total <= 0.0) return;
   std::fprintf(stderr,
                "time shares of PPO iterations (%.1f s): simulate %.1f %%, observe %.1f %%, infer "
-               "%.1f %%, update forward %.1f %%, backward %.1f %%, optimiser %.1f %%\n",
+               "%.1f %%, update forward %.1f %%, backward %.1f %%, optimiser %.1f %%; %.2f "
+               "entities per agent\n",
                total, 100 * t.simulate / total, 100 * t.observe / total, 100 * t.infer / total,
-               100 * t.forward / total, 100 * t.backward / total, 100 * t.optimise / total);
+               100 * t.forward / total, 100 * t.backward / total, 100 * t.optimise / total,
+               t.agents > 0 ? double(t.entities) / double(t.agents) : 0.0);
 }
 
 bool AllFinite(PolicyNet& net) {
@@ -735,7 +795,7 @@ struct LocalTrainer::Impl {
   Impl(const TrainConfig& c, std::vector<TrainWorld> w, std::uint64_t seed)
       : config(c),
         worlds(std::move(w)),
-        net((SetComputeThreads(c.threads), torch::manual_seed(seed), PolicyNet(MakeNetConfig(c)))),
+        net((SetComputeThreads(1), torch::manual_seed(seed), PolicyNet(MakeNetConfig(c)))),
         opt(net->parameters(), torch::optim::AdamOptions(c.learning_rate).betas({c.adam_beta1, c.adam_beta2})),
         critic_opt(net->critic_parameters(),
                    torch::optim::AdamOptions(c.learning_rate).betas({c.adam_beta1, c.adam_beta2})),
@@ -838,7 +898,7 @@ struct LocalTrainer::Impl {
       const std::size_t samples = r->size(), entities = r->obs.entities.size();
       CollectRollout(*w.model, net, w.seed,
                      static_cast<std::int64_t>(st.iteration) * config.episodes_per_iteration,
-                     config.episodes_per_iteration, &rng, r, &phase_times);
+                     config.episodes_per_iteration, config.threads, &rng, r, &phase_times);
       if (experience_bytes) {
         // Per sample: ego features, action (3), reward, done; plus the observed entities.
         const std::size_t n = r->size() - samples, e = r->obs.entities.size() - entities;
@@ -848,7 +908,7 @@ struct LocalTrainer::Impl {
     }
     if (!config.freeze_normalizer) {
       net->UpdateNormalizer(MakeBatch(r->obs));
-      Reevaluate(net, r);  // old log-probabilities and values under the new statistics
+      Reevaluate(net, config.threads, r);  // old log-probabilities and values under the new statistics
     }
     for (float& x : r->reward) x *= static_cast<float>(config.reward_scale);
     if (config.normalize_returns) {
@@ -880,6 +940,7 @@ struct LocalTrainer::Impl {
     ppo.log_std_min = config.log_std_min;
     ppo.log_std_max = config.log_std_max;
     ppo.critic_only = st.iteration < config.critic_warmup_iterations;
+    ppo.shards = config.threads;
     *update = PpoUpdate(net, opt, critic_opt, *r, ppo, &rng, &phase_times);
     if (update->diverged || !AllFinite(net)) return false;
 
@@ -954,7 +1015,7 @@ LocalTrainer::~LocalTrainer() = default;
 void LocalTrainer::WarmStart(bool progress) { impl_->WarmStart(progress); }
 
 IterationReport LocalTrainer::DaggerIterate() {
-  SetComputeThreads(impl_->config.threads);
+  SetComputeThreads(1);  // config.threads are shards of one thread each (data_parallel.h)
   return impl_->DaggerStep(/*progress=*/false, /*fit_normalizer=*/!impl_->config.freeze_normalizer);
 }
 
@@ -963,7 +1024,7 @@ IterationReport LocalTrainer::Iterate() {
     throw io::ConfigError("lr_schedule: value '" + impl_->config.lr_schedule +
                           "' needs a step budget; a stepped trainer supports constant only");
   }
-  SetComputeThreads(impl_->config.threads);
+  SetComputeThreads(1);  // config.threads are shards of one thread each (data_parallel.h)
   IterationReport report;
   PpoStats update;
   Rollout r;
@@ -1029,7 +1090,7 @@ void LocalTrainer::SetParameters(const PolicyParameters& p) {
 double LocalTrainer::ValidationSuccess(const core::Model& model, std::uint64_t seed, std::int64_t first,
                                        int count) {
   torch::NoGradGuard no_grad;
-  SetComputeThreads(impl_->config.threads);
+  SetComputeThreads(1);  // config.threads are shards of one thread each (data_parallel.h)
   PolicyNet& net = impl_->net;
   const int num_uavs = model.config().num_uavs;
   core::ObservationOptions options;

@@ -49,7 +49,9 @@ struct TrainConfig {
   std::string lr_schedule = "constant";  ///< constant | linear (to lr_final_fraction at --steps)
   double lr_final_fraction = 0.0;
   double log_std_min = -5.0, log_std_max = 1.0;  ///< bounds of the state-independent log std
-  int threads = 2;                   ///< LibTorch intra-op threads (set explicitly)
+  /// Cores to train on: rollout forwards and minibatch gradients are split into this many
+  /// shards of one thread each (learning/data_parallel.h); results depend on it, not on timing.
+  int threads = 2;
 
   int checkpoint_every = 1;          ///< iterations between checkpoints
   /// Every this many iterations also keep snapshots/policy_<env steps>.pt (0: never), for

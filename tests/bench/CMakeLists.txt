@@ -8,7 +8,9 @@ foreach(lib vp::safety vp::learning)
   endif()
 endforeach()
 if(TARGET vp::learning)
-  list(APPEND vp_bench_libs ${TORCH_LIBRARIES})  # learning_bench drives the networks directly
+  # learning_bench drives the networks directly and times cblas_sgemm at the update's shapes.
+  find_package(BLAS REQUIRED)
+  list(APPEND vp_bench_libs ${TORCH_LIBRARIES} BLAS::BLAS)
 endif()
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc)
 foreach(source ${bench_sources})

@@ -1,7 +1,9 @@
 // The PPO pieces checked by hand on tiny batches: KL estimate and early stop, value clipping,
-// return-spread reward scaling, timeout bootstrapping, explained variance.
+// return-spread reward scaling, timeout bootstrapping, explained variance, and the minibatch
+// split over threads (data_parallel.h).
 
 #include "core/base/rng.h"
+#include "learning/data_parallel.h"
 #include "learning/policy_net.h"
 #include "learning/ppo.h"
 
@@ -147,6 +149,63 @@ TEST(PpoUpdateTest, StopsAtTheFirstMinibatchPastOneAndAHalfTargets) {
 TEST(PpoUpdateTest, LogStdStaysWithinItsBound) {
   EXPECT_GT(RunUpdate(0.0, 1e-1).log_std, 0.0);
   EXPECT_LE(RunUpdate(0.0, 1e-1, -0.4).log_std, -0.4 + 1e-7);
+}
+
+TEST(ShardPlanTest, ContiguousNearEqualPartsNeverEmpty) {
+  const ShardPlan plan(10, 3);
+  ASSERT_EQ(plan.count(), 3);
+  EXPECT_EQ(plan.begin(0), 0);
+  EXPECT_EQ(plan.size(0), 4);  // the first 10 % 3 parts take one row more
+  EXPECT_EQ(plan.begin(1), 4);
+  EXPECT_EQ(plan.size(1), 3);
+  EXPECT_EQ(plan.end(2), 10);
+  EXPECT_EQ(ShardPlan(1, 4).count(), 1);  // never more parts than rows
+  EXPECT_EQ(ShardPlan(0, 2).count(), 1);
+  EXPECT_EQ(ShardPlan(0, 2).size(0), 0);
+}
+
+// Every parameter after one PPO epoch with the minibatches split into `shards` threads.
+std::vector<torch::Tensor> ParametersAfterUpdate(int shards, bool critic_only) {
+  torch::manual_seed(5);
+  NetConfig c;
+  c.hidden1 = c.hidden2 = 32;
+  PolicyNet net(c);
+  Rollout r = RandomRollout(net, 96, 11);
+  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(1e-2));
+  torch::optim::Adam critic_opt(net->critic_parameters(), torch::optim::AdamOptions(1e-2));
+  PpoSettings s;
+  s.epochs = 1;
+  s.minibatch = 32;
+  s.shards = shards;
+  s.critic_only = critic_only;
+  core::Rng rng(6);
+  PpoUpdate(net, opt, critic_opt, r, s, &rng);
+  std::vector<torch::Tensor> out;
+  for (const auto& p : net->parameters()) out.push_back(p.detach().clone());
+  return out;
+}
+
+TEST(PpoUpdateTest, SplittingTheMinibatchOverThreadsTakesTheSameStepsUpToRounding) {
+  for (const bool critic_only : {false, true}) {
+    const std::vector<torch::Tensor> whole = ParametersAfterUpdate(1, critic_only);
+    const std::vector<torch::Tensor> split = ParametersAfterUpdate(3, critic_only);
+    double moved = 0.0;
+    torch::manual_seed(5);
+    NetConfig c;
+    c.hidden1 = c.hidden2 = 32;
+    PolicyNet initial(c);  // the same draw as the nets above
+    const std::vector<torch::Tensor> start = initial->parameters();
+    for (std::size_t i = 0; i < whole.size(); ++i) {
+      EXPECT_TRUE(torch::allclose(whole[i], split[i], /*rtol=*/1e-4, /*atol=*/1e-5)) << "parameter " << i;
+      moved = std::max(moved, (whole[i] - start[i]).abs().max().item<double>());
+    }
+    EXPECT_GT(moved, 1e-3) << "the update must move the parameters for the comparison to mean anything";
+  }
+}
+
+TEST(PpoUpdateTest, ASplitUpdateGivesTheSameBytesEveryRun) {
+  const std::vector<torch::Tensor> a = ParametersAfterUpdate(2, false), b = ParametersAfterUpdate(2, false);
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(torch::equal(a[i], b[i])) << "parameter " << i;
 }
 
 }  // namespace
