@@ -21,8 +21,11 @@ option(VP_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 if(VP_SANITIZE OR VP_FUZZ)
   # Any UB report fails the test that triggered it (no recovery); line tables for the reports.
+  # -O1 (after the build type's -O3, so it wins): ASan's recommended level, and it halves the
+  # compile time of the instrumented build (trainer.cc: 237 s -> 127 s here), which dominates
+  # CI's sanitized stage.
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
-                      -fno-omit-frame-pointer -g1)
+                      -fno-omit-frame-pointer -g1 -O1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(VP_FUZZ)
