@@ -72,7 +72,14 @@ void ReadYamlField(MapReader* reader, const std::string& key, ParamKind kind, do
   auto in_bounds = [&](double x) { return InInterval(x, lo, lo_open, hi, hi_open); };
   switch (kind) {
     case ParamKind::kReal: {
-      double v = current.get<double>();
+      const YAML::Node node = reader->Node(key);
+      for (const std::string& word : choices) {  // a word admitted beside the numbers
+        if (node.IsScalar() && node.Scalar() == word) {
+          set(word);
+          return;
+        }
+      }
+      double v = current.is_number() ? current.get<double>() : 0.0;
       reader->Read(key, &v, in_bounds, rule);
       set(v);
       return;

@@ -3,7 +3,8 @@
 /// `declareParam`, Drake's `DRAKE_NVP`): name, kind, bounds, unit, meaning and how to read and
 /// write the member. One table then drives every consumer: a YAML reader, `key=value` option
 /// strings, validation of a struct built in code, the help text and the summary.json echo.
-/// Used by the scenario reader (core/scenario.cc) and the OMPL options (planners/ompl_config.cc).
+/// Used by the scenario reader (core/scenario.cc), the OMPL options (planners/ompl_config.cc) and
+/// the safety layer's settings (planners/safety/safety_spec.cc).
 ///
 /// Messages: validation and option strings throw ConfigError "<field>: value <v> <rule>"; the
 /// YAML reader goes through MapReader, "<file>: <field>: value '<yaml text>' <rule>".
@@ -16,13 +17,14 @@
 #include <functional>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace vp::io {
 
 /// How a field's value is read from text, YAML and JSON.
 enum class ParamKind {
-  kReal,    ///< double, finite
+  kReal,    ///< double, finite; or one of `choices`, words get/set translate ("inf", "controller")
   kInt,     ///< int (32-bit)
   kInt64,   ///< std::int64_t
   kSeed32,  ///< std::uint32_t, read as an integer in [0, 2^32)
@@ -46,7 +48,7 @@ struct Param {
   const char* unit = "";
   double lo = -kNoBound, hi = kNoBound;
   bool lo_open = false, hi_open = false;
-  std::vector<std::string> choices;  ///< kChoice
+  std::vector<std::string> choices;  ///< kChoice; kReal: words admitted beside the numbers
   std::string rule;
   const char* doc = "";
   std::function<nlohmann::json(const Config&)> get;
@@ -154,6 +156,31 @@ Param<Config> Choice(const char* name, std::vector<std::string> choices, const c
   return p;
 }
 
+/// An enum member with a closed list of names, e.g. {{"nominal", Fallback::kNominal}, ...}:
+/// text, YAML and JSON carry the name, the member the enum value.
+template <typename Config, typename E>
+Param<Config> EnumChoice(const char* name, std::vector<std::pair<std::string, E>> values,
+                         E Config::*member, const char* doc, std::string rule = "") {
+  std::vector<std::string> names;
+  for (const auto& v : values) names.push_back(v.first);
+  auto get = [member, values](const Config& c) {
+    for (const auto& v : values) {
+      if (v.second == c.*member) return nlohmann::json(v.first);
+    }
+    return nlohmann::json(static_cast<int>(c.*member));  // not a declared value: fails Admissible
+  };
+  auto set = [name, member, values](Config* c, const nlohmann::json& j) {
+    for (const auto& v : values) {
+      if (j == v.first) {
+        c->*member = v.second;
+        return;
+      }
+    }
+    FailValue(name, JsonValueText(j), "is not a declared value");
+  };
+  return Choice<Config>(name, std::move(names), doc, get, set, std::move(rule));
+}
+
 // --- Table functions ----------------------------------------------------------------------------
 
 template <typename Config>
@@ -181,7 +208,11 @@ std::string BoundsText(const Param<Config>& p) {
     case ParamKind::kSeed32: return "[0, 2^32)";
     case ParamKind::kUint64: return "[0, 2^64)";
     case ParamKind::kText: return "text";
-    default: return IntervalText(p.lo, p.lo_open, p.hi, p.hi_open);
+    default: {
+      std::string s = IntervalText(p.lo, p.lo_open, p.hi, p.hi_open);
+      for (const std::string& word : p.choices) s += " | " + word;  // kReal's words
+      return s;
+    }
   }
 }
 
@@ -217,6 +248,13 @@ bool Admissible(const Param<Config>& p, const nlohmann::json& v) {
       }
       return true;
     case ParamKind::kReal:
+      if (v.is_string()) {
+        for (const std::string& word : p.choices) {
+          if (v == word) return true;
+        }
+        return false;
+      }
+      break;
     case ParamKind::kInt:
     case ParamKind::kInt64: break;
   }
@@ -244,7 +282,11 @@ void CheckParams(const std::vector<Param<Config>>& params, const Config& config)
 template <typename Config>
 nlohmann::json ParamFromText(const Param<Config>& p, const std::string& key, const std::string& text) {
   switch (p.kind) {
-    case ParamKind::kReal: return ParseReal(key, text);
+    case ParamKind::kReal:
+      for (const std::string& word : p.choices) {
+        if (text == word) return text;
+      }
+      return ParseReal(key, text);
     case ParamKind::kInt: {
       const std::int64_t v = ParseInteger(key, text);
       if (v < -(1LL << 31) || v >= (1LL << 31)) FailValue(key, text, "is out of range");
