@@ -1,6 +1,5 @@
 #include "planners/safety/safety_layer.h"
 
-#include "core/base/config_reader.h"
 #include "planners/safety/safety_spec.h"
 
 #include <nlohmann/json.hpp>
@@ -54,16 +53,6 @@ nlohmann::json Latency(const std::vector<float>& v) {
 }
 
 }  // namespace
-
-const char* ToString(FallbackMode mode) {
-  return mode == FallbackMode::kNominal ? "nominal" : "brake";
-}
-
-FallbackMode ParseFallbackMode(const std::string& name) {
-  if (name == "nominal") return FallbackMode::kNominal;
-  if (name == "brake") return FallbackMode::kBrake;
-  throw io::ConfigError("--safety-fallback: value '" + name + "' is not one of nominal, brake");
-}
 
 const char* ToString(ProjectionPath path) {
   switch (path) {

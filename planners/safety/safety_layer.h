@@ -32,14 +32,12 @@
 
 namespace vp::safety {
 
-/// What to apply when no safe action was found.
+/// What to apply when no safe action was found (`fallback=nominal|brake`, names declared with
+/// the other settings in safety_spec.cc).
 enum class FallbackMode : std::uint8_t {
   kNominal,  ///< the inner controller's command, unchanged (paper)
   kBrake,    ///< -v/|v| min(a_max, |v|/dt): stop along the current velocity
 };
-const char* ToString(FallbackMode mode);
-/// "nominal" or "brake"; throws io::ConfigError naming the value otherwise.
-FallbackMode ParseFallbackMode(const std::string& name);
 
 /// Which constraint the layer enforces on the next state.
 enum class SafetyMode : std::uint8_t {

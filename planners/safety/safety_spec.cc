@@ -1,14 +1,11 @@
 #include "planners/safety/safety_spec.h"
 
 #include "core/base/config_reader.h"
+#include "core/base/param_table.h"
 
 #include <nlohmann/json.hpp>
 
-#include <cerrno>
-#include <cmath>
-#include <cstdlib>
-#include <functional>
-#include <limits>
+#include <cstdint>
 #include <set>
 #include <sstream>
 #include <vector>
@@ -17,209 +14,139 @@ namespace vp::safety {
 namespace {
 
 using io::ConfigError;
-constexpr double kInf = std::numeric_limits<double>::infinity();
+using io::kNoBound;
+using K = io::ParamKind;
+using Param = io::Param<SafetyConfig>;
 
-std::string Text(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
+Param Real(const char* name, const char* unit, double lo, bool lo_open, double hi, bool hi_open,
+           double* (*access)(SafetyConfig*), const char* doc) {
+  return io::Field(name, K::kReal, unit, lo, lo_open, hi, hi_open, access, doc);
+}
+Param Int(const char* name, int lo, int hi, int* (*access)(SafetyConfig*), const char* doc) {
+  return io::Field(name, K::kInt, "", lo, false, hi, false, access, doc);
 }
 
-// One settable field. `kind` decides how text is read; numbers must lie in [lo, hi] (open at
-// an end where `*_open`), choices in `choices`.
-struct Param {
-  enum Kind { kReal, kInt, kBool, kChoice, kRange };
-  const char* name;
-  Kind kind;
-  const char* unit;
-  double lo, hi;
-  bool lo_open, hi_open;
-  std::vector<std::string> choices;  // kChoice
-  const char* doc;
-  // Read and write the field as JSON (numbers, bools, strings; kRange: number or "controller").
-  std::function<nlohmann::json(const SafetyConfig&)> get;
-  std::function<void(SafetyConfig*, const nlohmann::json&)> set;
-};
-
-template <typename T>
-Param Number(const char* name, Param::Kind kind, const char* unit, double lo, bool lo_open,
-             double hi, bool hi_open, T* (*field)(SafetyConfig*), const char* doc) {
-  return {name, kind, unit, lo, hi, lo_open, hi_open, {}, doc,
-          [field](const SafetyConfig& c) { return nlohmann::json(*field(const_cast<SafetyConfig*>(&c))); },
-          [field](SafetyConfig* c, const nlohmann::json& v) { *field(c) = v.get<T>(); }};
-}
-
-// The one list of the layer's parameters.
+// The one list of the layer's parameters: the `--safety` keys and YAML files, validation, the
+// help text and summary.json's `safety_params`. `mode` is not in it: it picks the defaults.
 const std::vector<Param>& Params() {
-  using K = Param::Kind;
-  static const std::vector<Param> params = {
-      {"sensing_range", K::kRange, "m", 0.0, kInf, true, false, {},
-       "entities within this surface distance are known to the layer; 'controller': the wrapped "
-       "controller's range, 'inf': the whole airspace",
-       [](const SafetyConfig& c) {
-         if (!c.sensing_range) return nlohmann::json("controller");
-         if (*c.sensing_range == kInf) return nlohmann::json("inf");  // JSON has no infinity
-         return nlohmann::json(*c.sensing_range);
-       },
-       [](SafetyConfig* c, const nlohmann::json& v) {
-         if (v == "controller") {
-           c->sensing_range.reset();
-         } else if (v == "inf") {
-           c->sensing_range = kInf;
-         } else {
-           c->sensing_range = v.get<double>();
-         }
-       }},
-      Number<double>("braking_decel", K::kReal, "m/s^2", 0.0, false, kInf, true,
-                     [](SafetyConfig* c) { return &c->problem.braking_decel; },
-                     "b of the braking term (room to stop at b before contact); 0: the paper's "
-                     "next-position constraint"),
-      Number<double>("gamma", K::kReal, "1", 0.0, true, 1.0, false,
-                     [](SafetyConfig* c) { return &c->problem.cbf_gamma; },
-                     "cbf: h(x_{t+1}) >= (1 - gamma) h(x_t); ipopt: fixed at 1"),
-      Number<double>("margin", K::kReal, "m", 0.0, false, kInf, true,
-                     [](SafetyConfig* c) { return &c->problem.margin; },
-                     "added to every collision threshold"),
-      Number<double>("nearby_slack", K::kReal, "m", 0.0, false, kInf, true,
-                     [](SafetyConfig* c) { return &c->problem.nearby_slack; },
-                     "constrain an entity if some command could bring its slack below this"),
-      Number<int>("max_constraints", K::kInt, "", 1, false, 64, false,
-                  [](SafetyConfig* c) { return &c->problem.max_constraints; },
-                  "most collision constraints per step, smallest slack first"),
-      Number<double>("limit_shrink", K::kReal, "1", 0.0, false, 0.01, true,
-                     [](SafetyConfig* c) { return &c->problem.limit_shrink; },
-                     "relative shrink of a_max and v_max inside the solver"),
-      {"fallback", K::kChoice, "", 0, 0, false, false, {"nominal", "brake"},
-       "when no safe command is found: the wrapped controller's command (paper) or brake",
-       [](const SafetyConfig& c) { return nlohmann::json(ToString(c.fallback)); },
-       [](SafetyConfig* c, const nlohmann::json& v) {
-         c->fallback = v.get<std::string>() == "brake" ? FallbackMode::kBrake
-                                                       : FallbackMode::kNominal;
-       }},
-      Number<bool>("analytic_projection", K::kBool, "", 0, false, 0, false,
-                   [](SafetyConfig* c) { return &c->analytic_projection; },
-                   "certified active-set solve before Ipopt"),
-      Number<int>("analytic_collision_rows", K::kInt, "", 1, false, 3, false,
-                  [](SafetyConfig* c) { return &c->analytic_collision_rows; },
+  static const std::vector<Param> params = [] {
+    Param range = Real("sensing_range", "m", 0.0, true, kNoBound, true, nullptr,
+                       "entities within this surface distance are known to the layer; "
+                       "'controller': the wrapped controller's range, 'inf': the whole airspace");
+    range.choices = {"inf", "controller"};  // JSON has no infinity: the echo says "inf"
+    range.get = [](const SafetyConfig& c) {
+      if (!c.sensing_range) return nlohmann::json("controller");
+      if (*c.sensing_range == kNoBound) return nlohmann::json("inf");
+      return nlohmann::json(*c.sensing_range);
+    };
+    range.set = [](SafetyConfig* c, const nlohmann::json& v) {
+      if (v == "controller") {
+        c->sensing_range.reset();
+      } else if (v == "inf") {
+        c->sensing_range = kNoBound;
+      } else {
+        c->sensing_range = v.get<double>();
+      }
+    };
+    Param gamma = Real("gamma", "1", 0.0, true, 1.0, false,
+                       [](SafetyConfig* c) { return &c->problem.cbf_gamma; },
+                       "cbf: h(x_{t+1}) >= (1 - gamma) h(x_t); ipopt: fixed at 1");
+    gamma.also = [](const SafetyConfig& c) {
+      return c.mode == SafetyMode::kProjection && c.problem.cbf_gamma != 1.0
+                 ? std::string("needs mode cbf (mode ipopt is gamma = 1)")
+                 : std::string();
+    };
+    std::vector<Param> p = {
+        range,
+        Real("braking_decel", "m/s^2", 0.0, false, kNoBound, true,
+             [](SafetyConfig* c) { return &c->problem.braking_decel; },
+             "b of the braking term (room to stop at b before contact); 0: the paper's "
+             "next-position constraint"),
+        gamma,
+        Real("margin", "m", 0.0, false, kNoBound, true,
+             [](SafetyConfig* c) { return &c->problem.margin; }, "added to every collision threshold"),
+        Real("nearby_slack", "m", 0.0, false, kNoBound, true,
+             [](SafetyConfig* c) { return &c->problem.nearby_slack; },
+             "constrain an entity if some command could bring its slack below this"),
+        Int("max_constraints", 1, 64, [](SafetyConfig* c) { return &c->problem.max_constraints; },
+            "most collision constraints per step, smallest slack first"),
+        Real("limit_shrink", "1", 0.0, false, 0.01, true,
+             [](SafetyConfig* c) { return &c->problem.limit_shrink; },
+             "relative shrink of a_max and v_max inside the solver"),
+        io::EnumChoice<SafetyConfig, FallbackMode>(
+            "fallback", {{"nominal", FallbackMode::kNominal}, {"brake", FallbackMode::kBrake}},
+            &SafetyConfig::fallback,
+            "when no safe command is found: the wrapped controller's command (paper) or brake"),
+        io::Field("analytic_projection", K::kBool, "", 0, false, 0, false,
+                  &SafetyConfig::analytic_projection, "certified active-set solve before Ipopt"),
+        io::Field("analytic_collision_rows", K::kInt, "", 1, false, 3, false,
+                  &SafetyConfig::analytic_collision_rows,
                   "most collision constraints an analytic active set holds"),
-      Number<double>("time_budget_ms", K::kReal, "ms", 0.0, true, kInf, true,
-                     [](SafetyConfig* c) { return &c->ipopt.time_budget_ms; },
-                     "wall-clock budget of one Ipopt solve (paper: 20 ms)"),
-      Number<int>("max_iterations", K::kInt, "", 1, false, 100000, false,
-                  [](SafetyConfig* c) { return &c->ipopt.max_iterations; },
-                  "Ipopt max_iter (the deterministic budget)"),
-      Number<double>("tolerance", K::kReal, "m/s^2", 0.0, true, kInf, true,
-                     [](SafetyConfig* c) { return &c->ipopt.tolerance; }, "Ipopt tol"),
-      Number<double>("constraint_tolerance", K::kReal, "m/s^2", 0.0, true, kInf, true,
-                     [](SafetyConfig* c) { return &c->ipopt.constraint_tolerance; },
-                     "Ipopt constr_viol_tol"),
-      {"mu_strategy", K::kChoice, "", 0, 0, false, false, {"monotone", "adaptive"},
-       "Ipopt mu_strategy",
-       [](const SafetyConfig& c) { return nlohmann::json(c.ipopt.mu_strategy); },
-       [](SafetyConfig* c, const nlohmann::json& v) { c->ipopt.mu_strategy = v.get<std::string>(); }},
-      Number<double>("mu_init", K::kReal, "", 0.0, true, kInf, true,
-                     [](SafetyConfig* c) { return &c->ipopt.mu_init; }, "Ipopt mu_init"),
-      Number<double>("bound_push", K::kReal, "", 0.0, true, kInf, true,
-                     [](SafetyConfig* c) { return &c->ipopt.bound_push; },
-                     "Ipopt bound_push and bound_frac"),
-  };
+        Real("time_budget_ms", "ms", 0.0, true, kNoBound, true,
+             [](SafetyConfig* c) { return &c->ipopt.time_budget_ms; },
+             "wall-clock budget of one Ipopt solve (paper: 20 ms)"),
+        Int("max_iterations", 1, 100000, [](SafetyConfig* c) { return &c->ipopt.max_iterations; },
+            "Ipopt max_iter (the deterministic budget)"),
+        Real("tolerance", "m/s^2", 0.0, true, kNoBound, true,
+             [](SafetyConfig* c) { return &c->ipopt.tolerance; }, "Ipopt tol"),
+        Real("constraint_tolerance", "m/s^2", 0.0, true, kNoBound, true,
+             [](SafetyConfig* c) { return &c->ipopt.constraint_tolerance; }, "Ipopt constr_viol_tol"),
+        io::Choice<SafetyConfig>(
+            "mu_strategy", {"monotone", "adaptive"}, "Ipopt mu_strategy",
+            [](const SafetyConfig& c) { return nlohmann::json(c.ipopt.mu_strategy); },
+            [](SafetyConfig* c, const nlohmann::json& v) { c->ipopt.mu_strategy = v.get<std::string>(); }),
+        Real("mu_init", "", 0.0, true, kNoBound, true,
+             [](SafetyConfig* c) { return &c->ipopt.mu_init; }, "Ipopt mu_init"),
+        Real("bound_push", "", 0.0, true, kNoBound, true,
+             [](SafetyConfig* c) { return &c->ipopt.bound_push; }, "Ipopt bound_push and bound_frac"),
+    };
+    // The layer's messages: "must be in (0, inf)", "is not one of nominal | brake".
+    for (Param& q : p) {
+      q.rule = (q.kind == K::kChoice ? "is not one of " : "must be in ") + io::BoundsText(q);
+    }
+    return p;
+  }();
   return params;
 }
 
-const Param* Find(const std::string& key) {
-  for (const Param& p : Params()) {
-    if (key == p.name) return &p;
-  }
-  return nullptr;
-}
-
-std::string KnownKeys() {
-  std::string s;
-  for (const Param& p : Params()) s += (s.empty() ? "" : ", ") + std::string(p.name);
-  return s;
-}
-
-std::string Bounds(const Param& p) {
-  switch (p.kind) {
-    case Param::kReal:
-    case Param::kInt:
-      return std::string(p.lo_open ? "(" : "[") + Text(p.lo) + ", " + Text(p.hi) +
-             (p.hi_open ? ")" : "]");
-    case Param::kBool: return "true | false";
-    case Param::kChoice: {
-      std::string s;
-      for (const std::string& c : p.choices) s += (s.empty() ? "" : " | ") + c;
-      return s;
-    }
-    case Param::kRange: return "(0, inf) | inf | controller";
-  }
-  return "";
-}
-
-// Checks a value of `p` (as JSON) against its declaration; `where` prefixes the message.
+// Checks a value of `p` (as JSON) against its declaration; `where` prefixes the message, which
+// prints the value as JSON ("-1.0", "\"stop\"").
 void Check(const Param& p, const nlohmann::json& v, const std::string& where) {
-  auto fail = [&](const std::string& what) {
-    throw ConfigError(where + p.name + ": value " + v.dump() + " " + what);
-  };
-  if (p.kind == Param::kChoice) {
-    for (const std::string& c : p.choices) {
-      if (v == c) return;
-    }
-    fail("is not one of " + Bounds(p));
+  if (!io::Admissible(p, v)) {
+    throw ConfigError(where + p.name + ": value " + v.dump() + " " + io::RuleText(p));
   }
-  if (p.kind == Param::kBool) return;
-  if (p.kind == Param::kRange && (v == "controller" || v == "inf")) return;
-  if (!v.is_number()) fail("is not a number");
-  const double x = v.get<double>();
-  const bool ok = !std::isnan(x) && (p.lo_open ? x > p.lo : x >= p.lo) &&
-                  (p.hi_open ? x < p.hi : x <= p.hi) &&
-                  std::isfinite(x);
-  if (!ok) fail("must be in " + Bounds(p));
 }
 
-[[noreturn]] void FailText(const std::string& where, const Param& p, const std::string& text,
-                          const std::string& what) {
-  throw ConfigError(where + p.name + ": value '" + text + "' " + what);
-}
-
-// Text from the command line or a YAML scalar to the JSON value of `p`.
+// Text from the command line or a YAML scalar to the JSON value of `p` (not yet checked).
 nlohmann::json FromText(const Param& p, const std::string& text, const std::string& where) {
-  auto fail = [&](const std::string& what) { FailText(where, p, text, what); };
-  switch (p.kind) {
-    case Param::kChoice: return text;
-    case Param::kBool:
-      if (text == "true" || text == "1") return true;
-      if (text == "false" || text == "0") return false;
-      FailText(where, p, text, "is not a boolean (true/false)");
-    case Param::kRange:
-      if (text == "controller" || text == "inf") return text;
-      [[fallthrough]];
-    case Param::kReal: {
-      errno = 0;
-      char* end = nullptr;
-      const double v = std::strtod(text.c_str(), &end);
-      if (text.empty() || *end != '\0' || errno != 0) fail("is not a number");
-      return v;
+  if (p.kind == K::kInt) {  // the layer names the bounds as soon as it reads an integer
+    bool integer = true;
+    std::int64_t v = 0;
+    try {
+      v = io::ParseInteger(p.name, text);
+    } catch (const ConfigError&) {
+      integer = false;
     }
-    case Param::kInt: {
-      errno = 0;
-      char* end = nullptr;
-      const long long v = std::strtoll(text.c_str(), &end, 10);
-      if (text.empty() || *end != '\0' || errno != 0 || v < p.lo || v > p.hi) {
-        fail("is not an integer in " + Bounds(p));
-      }
-      return static_cast<int>(v);
+    if (!integer || v < p.lo || v > p.hi) {
+      throw ConfigError(where + p.name + ": value '" + text + "' is not an integer in " +
+                        io::BoundsText(p));
     }
+    return static_cast<int>(v);
   }
-  FailText(where, p, text, "cannot be read");
+  try {
+    return io::ParamFromText(p, p.name, text);
+  } catch (const ConfigError& e) {  // "<key>: value '<text>' <what>"
+    throw ConfigError(where + e.what());
+  }
 }
 
 // Applies key = text to `config`; a key may appear once per spec.
 void Apply(const std::string& key, const std::string& text, const std::string& where,
            std::set<std::string>* seen, SafetyConfig* config) {
-  const Param* p = Find(key);
+  const Param* p = io::FindParam(Params(), key);
   if (p == nullptr) {
-    throw ConfigError(where + key + ": unknown safety parameter (known: " + KnownKeys() + ")");
+    throw ConfigError(where + key + ": unknown safety parameter (known: " +
+                      io::JoinText(io::ParamNames(Params()), ", ") + ")");
   }
   if (!seen->insert(key).second) throw ConfigError(where + key + ": given more than once");
   if (key == "gamma" && config->mode != SafetyMode::kCbf) {
@@ -296,17 +223,20 @@ std::optional<SafetyConfig> ParseSafetySpec(const std::string& spec) {
 }
 
 void ValidateSafetyConfig(const SafetyConfig& config) {
+  // Every field's bounds first, then the cross-field checks.
   for (const Param& p : Params()) Check(p, p.get(config), "safety: ");
-  if (config.mode == SafetyMode::kProjection && config.problem.cbf_gamma != 1.0) {
-    throw ConfigError("safety: gamma: value " + Text(config.problem.cbf_gamma) +
-                      " needs mode cbf (mode ipopt is gamma = 1)");
+  for (const Param& p : Params()) {
+    const std::string what = p.also ? p.also(config) : std::string();
+    if (!what.empty()) {
+      throw ConfigError("safety: " + std::string(p.name) + ": value " +
+                        io::JsonValueText(p.get(config)) + " " + what);
+    }
   }
 }
 
 nlohmann::json SafetyParamsJson(const SafetyConfig& config) {
-  nlohmann::json j;
+  nlohmann::json j = io::ParamsJson(Params(), config);
   j["mode"] = ToString(config.mode);
-  for (const Param& p : Params()) j[p.name] = p.get(config);
   return j;
 }
 
@@ -318,7 +248,7 @@ std::string SafetyParamsHelp() {
        "plus the same keys)\n";
   for (const Param& p : Params()) {
     s << "  " << p.name << (*p.unit ? std::string(" [") + p.unit + "]" : std::string()) << " in "
-      << Bounds(p) << ", default ipopt " << p.get(ipopt).dump() << ", cbf " << p.get(cbf).dump()
+      << io::BoundsText(p) << ", default ipopt " << p.get(ipopt).dump() << ", cbf " << p.get(cbf).dump()
       << ": " << p.doc << "\n";
   }
   return s.str();

@@ -473,8 +473,6 @@ TEST(SafetyConfig, BadValuesAreRejectedWithTheValue) {
   c = SafetyConfig{};
   c.ipopt.mu_strategy = "fast";
   EXPECT_THROW(c.Validate(), io::ConfigError);
-  EXPECT_THROW(ParseFallbackMode("stop"), io::ConfigError);
-  EXPECT_EQ(ParseFallbackMode("brake"), FallbackMode::kBrake);
 }
 
 }  // namespace
