@@ -11,7 +11,10 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <set>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace vp::safety {
 namespace {
@@ -102,6 +105,41 @@ TEST(SafetySpec, TheEchoReadsBackToTheSameConfig) {
             (it->is_string() ? it->get<std::string>() : it->dump());
   }
   EXPECT_EQ(SafetyParamsJson(*ParseSafetySpec(spec)), j) << spec;
+}
+
+// The table drives every form: each declared key, set alone to a value that is not its
+// default, comes back in the echo under its own name with that value, leaves every other field
+// at its default, reads the same from a YAML file and shows in the help. A field added to the
+// table without a line here fails the key-set comparison.
+TEST(SafetySpec, EveryKeyParsesAndEchoesOnItsOwnField) {
+  const std::vector<std::pair<std::string, nlohmann::json>> values = {
+      {"sensing_range", 2.5},      {"braking_decel", 0.25},      {"gamma", 0.7},
+      {"margin", 0.05},            {"nearby_slack", 1.25},       {"max_constraints", 5},
+      {"limit_shrink", 0.005},     {"fallback", "nominal"},      {"analytic_projection", false},
+      {"analytic_collision_rows", 1}, {"time_budget_ms", 12.5},  {"max_iterations", 77},
+      {"tolerance", 1e-05},        {"constraint_tolerance", 2e-05}, {"mu_strategy", "adaptive"},
+      {"mu_init", 0.01},           {"bound_push", 0.001},
+  };
+  const nlohmann::json defaults = SafetyParamsJson(*ParseSafetySpec("cbf"));
+  std::set<std::string> declared, listed;
+  for (auto it = defaults.begin(); it != defaults.end(); ++it) {
+    if (it.key() != "mode") declared.insert(it.key());
+  }
+  const core::testing::ScopedTempDir dir("safety_spec_keys");
+  const std::string path = dir.File("layer.yaml");
+  const std::string help = SafetyParamsHelp();
+  for (const auto& [key, value] : values) {
+    listed.insert(key);
+    const std::string text = value.is_string() ? value.get<std::string>() : value.dump();
+    ASSERT_NE(defaults[key], value) << key << ": pick a value other than the default";
+    nlohmann::json expected = defaults;
+    expected[key] = value;
+    EXPECT_EQ(SafetyParamsJson(*ParseSafetySpec("cbf," + key + "=" + text)), expected) << key;
+    std::ofstream(path) << "mode: cbf\n" << key << ": " << text << "\n";
+    EXPECT_EQ(SafetyParamsJson(*ParseSafetySpec(path)), expected) << key;
+    EXPECT_NE(help.find("\n  " + key + " "), std::string::npos) << key;
+  }
+  EXPECT_EQ(listed, declared);
 }
 
 TEST(SafetySpec, HelpListsEveryKey) {
