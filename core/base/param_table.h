@@ -169,14 +169,16 @@ Param<Config> EnumChoice(const char* name, std::vector<std::pair<std::string, E>
     }
     return nlohmann::json(static_cast<int>(c.*member));  // not a declared value: fails Admissible
   };
-  auto set = [name, member, values](Config* c, const nlohmann::json& j) {
+  // An enum cannot hold an unknown name: it fails when set, with the phrase RuleText gives.
+  const std::string what = rule.empty() ? "must be one of " + JoinText(names, ", ") : rule;
+  auto set = [name, member, values, what](Config* c, const nlohmann::json& j) {
     for (const auto& v : values) {
       if (j == v.first) {
         c->*member = v.second;
         return;
       }
     }
-    FailValue(name, JsonValueText(j), "is not a declared value");
+    FailValue(name, JsonValueText(j), what);
   };
   return Choice<Config>(name, std::move(names), doc, get, set, std::move(rule));
 }
