@@ -91,11 +91,9 @@ const std::vector<Param>& Params() {
                     "a plan found in conflict only later than this is still flown while replanning fails"),
         NonNegative("position_gain", "1/s^2", &OmplConfig::position_gain, "feedback on the plan's position"),
         NonNegative("velocity_gain", "1/s", &OmplConfig::velocity_gain, "feedback on the plan's velocity"),
-        io::Choice<OmplConfig>(
-            "fallback", {"brake", "potential"},
-            "without a plan: brake (a = -v/dt clipped) or fly the potential field",
-            [](const OmplConfig& c) { return json(c.fallback); },
-            [](OmplConfig* c, const json& v) { c->fallback = v.get<std::string>(); },
+        io::EnumChoice<OmplConfig, OmplFallback>(
+            "fallback", {{"brake", OmplFallback::kBrake}, {"potential", OmplFallback::kPotential}},
+            &OmplConfig::fallback, "without a plan: brake (a = -v/dt clipped) or fly the potential field",
             "must be 'brake' or 'potential'"),
     };
     for (Param& q : p) {

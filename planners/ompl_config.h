@@ -19,6 +19,12 @@ const std::vector<std::string>& KnownOmplPlanners();
 /// "RRT, SST, KPIECE1, EST, PDST".
 std::string KnownOmplPlannersText();
 
+/// What a UAV without a plan flies.
+enum class OmplFallback : std::uint8_t {
+  kBrake,      ///< a = -v/dt, clipped to a_max
+  kPotential,  ///< the potential-field controller
+};
+
 struct OmplConfig {
   // --- Planner and termination --------------------------------------------------------------
   std::string planner = "SST";        ///< one of KnownOmplPlanners()
@@ -66,7 +72,7 @@ struct OmplConfig {
   double keep_plan_s = 1.5;
   double position_gain = 2.0;         ///< 1/s^2: feedback on the plan's position
   double velocity_gain = 3.0;         ///< 1/s: feedback on the plan's velocity
-  std::string fallback = "brake";     ///< without a plan: "brake" (a = -v/dt clipped) or "potential"
+  OmplFallback fallback = OmplFallback::kBrake;  ///< `fallback=brake|potential` without a plan
 
   /// Throws io::ConfigError("<field>: value <v> ...") for the first invalid field.
   void Validate() const;

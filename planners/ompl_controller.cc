@@ -42,7 +42,7 @@ void OmplController::BeginEpisode(const core::Model& model, const core::EpisodeS
   tracks_.assign(n, UavTrack{});
   episode_replans_ = 0;
   episode_fallbacks_ = 0;
-  if (config_.fallback == "potential") potential_.BeginEpisode(model, state);
+  if (config_.fallback == OmplFallback::kPotential) potential_.BeginEpisode(model, state);
 
   // NCE velocities are unknown before they have moved: predict them in place, growing at the
   // scenario's NCE speed, until the first observed velocity replaces the prediction.
@@ -116,7 +116,7 @@ DynamicObstacles OmplController::ObstaclesFor(int uav, const core::EpisodeState&
     s.origin_step = state.t;
     s.threshold = other.threshold + 0.5 * stop.norm();
     s.margin = config_.uav_margin;
-    if (config_.fallback == "potential") {
+    if (config_.fallback == OmplFallback::kPotential) {
       s.inflation_rate = kFallbackInflationRate;
       s.inflation_max = kFallbackInflationMax;
     }
@@ -221,7 +221,7 @@ void OmplController::Act(const core::Model& model, const core::EpisodeState& sta
     }
   }
 
-  if (config_.fallback == "potential") {
+  if (config_.fallback == OmplFallback::kPotential) {
     potential_actions_.assign(state.uavs.size(), Vec3::Zero());
     potential_.Act(model, state, nullptr, &potential_actions_);
   }
@@ -236,7 +236,7 @@ void OmplController::Act(const core::Model& model, const core::EpisodeState& sta
       continue;
     }
     ++stats_.fallback_steps;
-    if (config_.fallback == "potential") {
+    if (config_.fallback == OmplFallback::kPotential) {
       (*actions)[i] = potential_actions_[i];
     } else {
       // Stop as fast as the limits allow; the simulator clips to a_max.
@@ -256,7 +256,7 @@ void OmplController::WriteStats(nlohmann::json* out) const {
   j["time_budget_s"] = config_.time_budget_s;
   j["initial_time_budget_s"] = config_.initial_time_budget_s;
   j["max_iterations"] = config_.max_iterations;
-  j["fallback_mode"] = config_.fallback;
+  j["fallback_mode"] = OmplParamsJson(config_)["fallback"];  // the name the table declares
   j["ompl_params"] = OmplParamsJson(config_);  // every setting used, from the one table
   j["initial_plans"] = {{"count", stats_.initial_times_s.size()},
                         {"solved", stats_.initial_solved},
