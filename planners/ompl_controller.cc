@@ -256,8 +256,9 @@ void OmplController::WriteStats(nlohmann::json* out) const {
   j["time_budget_s"] = config_.time_budget_s;
   j["initial_time_budget_s"] = config_.initial_time_budget_s;
   j["max_iterations"] = config_.max_iterations;
-  j["fallback_mode"] = OmplParamsJson(config_)["fallback"];  // the name the table declares
-  j["ompl_params"] = OmplParamsJson(config_);  // every setting used, from the one table
+  const nlohmann::json params = OmplParamsJson(config_);  // every setting used, from the one table
+  j["fallback_mode"] = params["fallback"];  // the name the table declares
+  j["ompl_params"] = params;
   j["initial_plans"] = {{"count", stats_.initial_times_s.size()},
                         {"solved", stats_.initial_solved},
                         {"time_s", Percentiles(stats_.initial_times_s)}};
