@@ -7,6 +7,7 @@
 #include "core/observation.h"
 #include "core/base/rng.h"
 #include "core/simulator.h"
+#include "core/vector_env.h"
 #include "learning/behaviour_cloning.h"
 #include "learning/data_parallel.h"
 #include "learning/policy_net.h"
@@ -92,7 +93,8 @@ std::pair<torch::Tensor, torch::Tensor> ShardedForward(PolicyNet& net, const cor
   return {torch::cat(means), torch::cat(values)};
 }
 
-// Plays episodes [first, first + count) of `seed` to completion with the stochastic policy.
+// Plays episodes [first, first + count) of `seed` to completion with the stochastic policy,
+// side by side in a VectorEnv that stops each environment after its episode.
 void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed,
                     std::int64_t first, int count, int shards, core::Rng* rng, Rollout* out,
                     PhaseTimes* times) {
@@ -100,29 +102,18 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
   const int num_uavs = model.config().num_uavs;
   core::ObservationOptions obs_options;
   obs_options.sensing_range = net->config().sensing_range;
-  std::vector<core::EpisodeState> envs(count);
-  std::vector<core::StepResult> results(count);
-  std::vector<std::vector<core::Vec3>> actions(count, std::vector<core::Vec3>(num_uavs));
-  for (int e = 0; e < count; ++e) core::ResetEpisode(model, seed, first + e, &envs[e]);
+  core::VectorEnv env(model, seed, count, first, core::VectorEnv::AfterEpisode::kStop);
   std::vector<int> last(count * num_uavs, -1);  // latest sample of each (env, uav)
-  std::vector<int> step_agent;  // env * num_uavs + uav of this step's samples
+  std::vector<int> step_env;  // environment of this step's samples
   if (out->obs.entity_offset.empty()) out->obs.Clear();
 
-  bool any_active = true;
-  while (any_active) {
+  while (!env.all_done()) {
     // Observe every active agent straight into the rollout; the batch reads those rows back.
     auto t = Clock::now();
     const std::size_t base = out->size();
-    step_agent.clear();
-    for (int e = 0; e < count; ++e) {
-      if (envs[e].done) continue;
-      for (int i = 0; i < num_uavs; ++i) {
-        if (!envs[e].uavs[i].active()) continue;
-        core::AppendAgentObservation(model, envs[e], i, &out->obs, obs_options);
-        step_agent.push_back(e * num_uavs + i);
-      }
-    }
-    std::vector<int> rows(step_agent.size());
+    step_env.clear();
+    env.AppendObservations(obs_options, &out->obs, &step_env);
+    std::vector<int> rows(step_env.size());
     std::iota(rows.begin(), rows.end(), static_cast<int>(base));
     times->observe += Seconds(t, &t);
     times->agents += static_cast<std::int64_t>(rows.size());
@@ -134,17 +125,17 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
     const torch::Tensor values = value.contiguous();
     const float* v = values.data_ptr<float>();
     const float* s = std.data_ptr<float>();
-    std::vector<float> u(3 * step_agent.size());
-    for (std::size_t r = 0; r < step_agent.size(); ++r) {
+    std::vector<float> u(3 * step_env.size());
+    for (std::size_t r = 0; r < step_env.size(); ++r) {
       for (int d = 0; d < 3; ++d) u[3 * r + d] = m[3 * r + d] + s[d] * static_cast<float>(rng->Normal());
     }
-    const torch::Tensor ut = torch::from_blob(u.data(), {static_cast<std::int64_t>(step_agent.size()), 3});
+    const torch::Tensor ut = torch::from_blob(u.data(), {static_cast<std::int64_t>(step_env.size()), 3});
     const torch::Tensor logp = GaussianLogProb(ut, mean, net->log_std).contiguous();
     const float* lp = logp.data_ptr<float>();
 
-    for (std::size_t r = 0; r < step_agent.size(); ++r) {
-      const int key = step_agent[r];
-      const int e = key / num_uavs, i = key % num_uavs;
+    for (std::size_t r = 0; r < step_env.size(); ++r) {
+      const int e = step_env[r], i = out->obs.agent_uav[base + r];
+      const int key = e * num_uavs + i;
       out->actions.insert(out->actions.end(), &u[3 * r], &u[3 * r] + 3);
       out->logp.push_back(lp[r]);
       out->value.push_back(v[r]);
@@ -156,22 +147,15 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
       last[key] = static_cast<int>(base + r);
       float a[3] = {u[3 * r], u[3 * r + 1], u[3 * r + 2]};
       Project(a, model.config().a_max);
-      actions[e][i] = core::Vec3(a[0], a[1], a[2]);
+      env.actions()[e][i] = core::Vec3(a[0], a[1], a[2]);
     }
     times->infer += Seconds(t, &t);
-    any_active = false;
-    for (int e = 0; e < count; ++e) {
-      if (envs[e].done) continue;
-      core::Step(model, actions[e], &envs[e], &results[e]);
-      ++out->env_steps;
-      any_active |= !envs[e].done;
-    }
+    out->env_steps += env.Step();
     times->simulate += Seconds(t, &t);
-    for (std::size_t r = 0; r < step_agent.size(); ++r) {
-      const int key = step_agent[r];
-      const int e = key / num_uavs, i = key % num_uavs;
-      out->reward[base + r] = static_cast<float>(results[e].rewards[i]);
-      const core::UavStatus status = envs[e].uavs[i].status;
+    for (std::size_t r = 0; r < step_env.size(); ++r) {
+      const int e = step_env[r], i = out->obs.agent_uav[base + r];
+      out->reward[base + r] = static_cast<float>(env.result(e).rewards[i]);
+      const core::UavStatus status = env.state(e).uavs[i].status;
       out->done[base + r] = status == core::UavStatus::kSuccess || status == core::UavStatus::kCollided;
     }
   }
@@ -181,8 +165,8 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
   std::vector<int> cut;  // sample whose chain the horizon cut
   for (int e = 0; e < count; ++e) {
     for (int i = 0; i < num_uavs; ++i) {
-      if (envs[e].uavs[i].status != core::UavStatus::kTimeout || last[e * num_uavs + i] < 0) continue;
-      core::AppendAgentObservation(model, envs[e], i, &final_obs, obs_options);
+      if (env.state(e).uavs[i].status != core::UavStatus::kTimeout || last[e * num_uavs + i] < 0) continue;
+      core::AppendAgentObservation(model, env.state(e), i, &final_obs, obs_options);
       cut.push_back(last[e * num_uavs + i]);
     }
   }
@@ -190,9 +174,9 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
     const torch::Tensor v = net->Forward(MakeBatch(final_obs)).second.contiguous();
     for (std::size_t k = 0; k < cut.size(); ++k) out->bootstrap[cut[k]] = v.data_ptr<float>()[k];
   }
-  for (const core::EpisodeState& s : envs) {
+  for (int e = 0; e < count; ++e) {
     double total = 0.0;
-    for (const core::UavState& u : s.uavs) {
+    for (const core::UavState& u : env.state(e).uavs) {
       total += u.episode_reward;
       ++out->missions;
       out->successes += u.status == core::UavStatus::kSuccess;
