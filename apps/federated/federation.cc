@@ -5,10 +5,10 @@
 #include "core/base/config_reader.h"
 #include "core/base/crc32.h"
 #include "core/base/format.h"
+#include "core/base/manifested_directory.h"
 #include "core/base/rng.h"
 #include "core/scenario.h"
 
-#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -19,6 +19,7 @@
 #include <iostream>
 #include <memory>
 #include <numeric>
+#include <optional>
 #include <sstream>
 
 namespace vp::federated {
@@ -349,74 +350,10 @@ struct Local {
 
 // rounds/<r>/ holds every client's trainer files, the global policy and the log so far; the
 // manifest federation.json, written last, names it with each file's size and CRC-32 (the
-// scheme of the trainer's own checkpoints: a kill at any instruction leaves a complete one).
-void SaveRound(const std::string& dir, int round,
-               const std::vector<std::pair<std::string, std::string>>& files) {
-  const fs::path root = fs::path(dir) / "rounds";
-  const std::string name = io::Format("%06d", round);
-  const fs::path tmp = root / (name + ".tmp");
-  fs::create_directories(root);
-  fs::remove_all(tmp);
-  nlohmann::json manifest;
-  manifest["format"] = 1;
-  manifest["round"] = round;
-  manifest["directory"] = "rounds/" + name;
-  try {
-    for (const auto& [file, bytes] : files) {
-      fs::create_directories((tmp / file).parent_path());
-      io::WriteFileDurably((tmp / file).string(), bytes);
-      manifest["files"][file] = {{"bytes", bytes.size()}, {"crc32", io::Crc32(bytes)}};
-    }
-  } catch (...) {
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    throw;
-  }
-  io::SyncPath(tmp.string(), nullptr);
-  fs::remove_all(root / name);
-  fs::rename(tmp, root / name);
-  io::SyncParentDirectory((root / name).string());
-  io::WriteFileAtomically((fs::path(dir) / "federation.json").string(), manifest.dump(2) + "\n");
-  for (const auto& entry : fs::directory_iterator(root)) {
-    if (entry.path().filename() != name) fs::remove_all(entry.path());
-  }
-}
-
-// The last complete round's files (checked), and its number; -1 if none.
-int ReadRound(const std::string& dir, std::vector<std::pair<std::string, std::string>>* files) {
-  const std::string manifest_path = (fs::path(dir) / "federation.json").string();
-  if (!fs::exists(manifest_path)) return -1;
-  auto fail = [&](const std::string& what) { throw io::ConfigError(manifest_path + ": " + what); };
-  nlohmann::json m;
-  {
-    std::ifstream in(manifest_path);
-    m = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
-  }
-  if (m.is_discarded() || !m.is_object() || !m.contains("round") || !m["round"].is_number_integer() ||
-      !m.contains("directory") || !m["directory"].is_string() || !m.contains("files") ||
-      !m["files"].is_object()) {
-    fail("manifest: malformed (needs round, directory, files)");
-  }
-  const std::string sub = m["directory"].get<std::string>();
-  if (sub.rfind("rounds/", 0) != 0 || sub.find("..") != std::string::npos) {
-    fail("directory: value '" + sub + "' is not under rounds/");
-  }
-  for (const auto& [name, entry] : m["files"].items()) {
-    if (name.find("..") != std::string::npos || !entry.is_object() || !entry.contains("bytes") ||
-        !entry.contains("crc32")) {
-      fail("files." + name + ": malformed entry");
-    }
-    const fs::path file = fs::path(dir) / sub / name;
-    std::ifstream in(file, std::ios::binary);
-    if (!in) throw io::ConfigError(file.string() + ": checkpoint file: missing");
-    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (bytes.size() != entry["bytes"].get<std::uint64_t>() || io::Crc32(bytes) != entry["crc32"].get<std::uint64_t>()) {
-      throw io::ConfigError(file.string() + ": checkpoint file: size or CRC-32 differs from " + manifest_path +
-                            " (corrupt checkpoint)");
-    }
-    files->emplace_back(name, std::move(bytes));
-  }
-  return m["round"].get<int>();
+// scheme of the trainer's own checkpoints, io::ManifestedDirectory: a kill at any instruction
+// leaves a complete one).
+io::ManifestedDirectory Rounds(const std::string& dir) {
+  return io::ManifestedDirectory(dir, {"federation.json", "rounds", "round", 6});
 }
 
 const std::string* FindFile(const std::vector<std::pair<std::string, std::string>>& files, const std::string& name) {
@@ -498,17 +435,8 @@ void Prepare(const Federation& f, const FederationRequest& request, const ranks:
   if (!f.held_out.empty()) s->held_out = std::make_unique<core::Model>(core::Model::Load(f.held_out));
 
   if (ranks.root()) {
-    io::EnsureWritableDirectory(request.out_dir);
-    if (!request.resume && !fs::is_empty(request.out_dir)) {
-      if (!request.force) {
-        throw io::ConfigError("--out: " + request.out_dir +
-                              ": directory is not empty (another run's files); pass --resume to "
-                              "continue it, --force to replace it, or choose a new one");
-      }
-      for (const char* name : {"federation.json", "rounds", "policy.pt", "federated_log.csv"}) {
-        fs::remove_all(fs::path(request.out_dir) / name);
-      }
-    }
+    io::PrepareRunDirectory(request.out_dir, request.resume, request.force,
+                            {"federation.json", "rounds", "policy.pt", "federated_log.csv"});
   }
 
   // The global model of round 0: a fresh net seeded by the federation seed, or init_policy.
@@ -548,9 +476,10 @@ void Prepare(const Federation& f, const FederationRequest& request, const ranks:
   std::string& log = s->log;
   int& done_rounds = s->done_rounds;
   if (request.resume) {
-    std::vector<std::pair<std::string, std::string>> files;
-    done_rounds = ReadRound(request.out_dir, &files);
-    if (done_rounds >= 0) {
+    const std::optional<io::ManifestedDirectory::Snapshot> round = Rounds(request.out_dir).Read();
+    if (round) {
+      done_rounds = static_cast<int>(round->number);
+      const std::vector<std::pair<std::string, std::string>>& files = round->files;
       const std::string where = request.out_dir + "/federation.json";
       for (Local& l : locals) {
         const std::string prefix = "clients/" + (central ? std::string("central") : clients[l.client].name) + "/";
@@ -559,7 +488,8 @@ void Prepare(const Federation& f, const FederationRequest& request, const ranks:
           if (name.rfind(prefix, 0) == 0) mine.emplace_back(name.substr(prefix.size()), bytes);
         }
         if (mine.empty()) throw io::ConfigError(where + ": files: no checkpoint of " + prefix + " (another federation?)");
-        l.trainer->LoadState(mine, where);
+        // Messages name the files themselves: <out>/rounds/<r>/clients/<name>/model.pt.
+        l.trainer->LoadState(mine, round->directory + "/" + prefix.substr(0, prefix.size() - 1));
       }
       const std::string* saved_log = FindFile(files, "federated_log.csv");
       if (!saved_log) throw io::ConfigError(where + ": files: federated_log.csv missing");
@@ -763,7 +693,7 @@ int RunRounds(const Federation& f, const FederationRequest& request, const ranks
     const std::string policy = root_trainer.PolicyFileBytes();
     files.emplace_back("policy.pt", policy);
     files.emplace_back("federated_log.csv", log);
-    SaveRound(request.out_dir, round, files);
+    Rounds(request.out_dir).Save(round, files);
     io::WriteFileAtomically(request.out_dir + "/policy.pt", policy);
     io::WriteFileAtomically(request.out_dir + "/federated_log.csv", log);
     if (request.progress) {

@@ -93,6 +93,17 @@ void EnsureWritableDirectory(const std::string& dir) {
   }
 }
 
+void PrepareRunDirectory(const std::string& dir, bool resume, bool force, const std::vector<std::string>& own) {
+  EnsureWritableDirectory(dir);
+  if (resume || std::filesystem::is_empty(dir)) return;
+  if (!force) {
+    throw ConfigError("--out: " + dir +
+                      ": directory is not empty (another run's files); pass --resume to "
+                      "continue it, --force to replace it, or choose a new one");
+  }
+  for (const std::string& name : own) std::filesystem::remove_all(std::filesystem::path(dir) / name);
+}
+
 OutputDirectory::OutputDirectory(std::string dir, bool replace, const std::string& option)
     : dir_(std::move(dir)), option_(option), replace_(replace) {
   namespace fs = std::filesystem;

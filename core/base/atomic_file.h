@@ -3,6 +3,7 @@
 
 #include <fstream>
 #include <string>
+#include <vector>
 
 namespace vp::io {
 
@@ -44,6 +45,13 @@ void WriteFileDurably(const std::string& path, const std::string& bytes);
 /// Creates `dir` (and parents) if needed and checks it is writable; throws ConfigError naming
 /// the dir (an output directory that cannot be written is bad input).
 void EnsureWritableDirectory(const std::string& dir);
+
+/// The output directory of a run that may be resumed (`train`, `train --federated`): created and
+/// checked like EnsureWritableDirectory. A fresh run (not `resume`) must not mix its files with
+/// another run's: a non-empty `dir` is refused (ConfigError naming --out) unless `force`, and
+/// then the run's own files and directories, `own` (names in `dir`), are removed; anything else
+/// in `dir` is left.
+void PrepareRunDirectory(const std::string& dir, bool resume, bool force, const std::vector<std::string>& own);
 
 /// An output directory a command owns as a whole. Files go into a fresh staging directory
 /// `<dir>.tmp.<pid>` beside it; Commit() renames it onto `dir` in one step, so `dir` holds the
