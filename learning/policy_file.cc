@@ -4,6 +4,8 @@
 #include "core/base/crc32.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -31,7 +33,7 @@ T Le(const std::string& b, std::uint64_t at) {
 // ---- The zip container. LibTorch's reader skips CRC checks (miniz is built with
 // MINIZ_DISABLE_ZIP_READER_CRC32_CHECKS), so a flipped byte in a weight would load silently.
 // Returns every record's (inflated) bytes by name.
-std::map<std::string, std::string> ReadZip(const std::string& path) {
+std::string ReadWholeFile(const std::string& path) {
   auto fail = [&path](const std::string& what) -> void {
     throw io::ConfigError(path + ": zip container: " + what);
   };
@@ -42,7 +44,16 @@ std::map<std::string, std::string> ReadZip(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::string b(static_cast<std::size_t>(size), '\0');
   if (!in.read(b.data(), static_cast<std::streamsize>(b.size()))) fail("read error");
+  return b;
+}
+
+// `path` names the archive in messages; `b` is its bytes.
+std::map<std::string, std::string> ReadZip(const std::string& path, const std::string& b) {
+  auto fail = [&path](const std::string& what) -> void {
+    throw io::ConfigError(path + ": zip container: " + what);
+  };
   const std::uint64_t n = b.size();
+  if (n > kMaxPolicyBytes) fail("archive of " + std::to_string(n) + " bytes exceeds 256 MiB");
   if (n < 22) fail("too short for a zip file");
   std::uint64_t eocd = n - 22;
   const std::uint64_t stop = n > 22 + 65535 ? n - 22 - 65535 : 0;
@@ -102,7 +113,7 @@ std::map<std::string, std::string> ReadZip(const std::string& path) {
       bytes.assign(static_cast<std::size_t>(usize), '\0');
       z_stream z{};
       if (inflateInit2(&z, -MAX_WBITS) != Z_OK) fail("cannot start zlib");
-      z.next_in = reinterpret_cast<unsigned char*>(b.data()) + data;
+      z.next_in = reinterpret_cast<unsigned char*>(const_cast<char*>(b.data())) + data;
       z.avail_in = static_cast<uInt>(csize);
       z.next_out = reinterpret_cast<unsigned char*>(bytes.data());
       z.avail_out = static_cast<uInt>(usize);
@@ -391,7 +402,49 @@ const char* ToString(StoredType type) {
 }
 
 std::map<std::string, StoredTensor> ReadPolicyTensors(const std::string& path) {
-  const std::map<std::string, std::string> records = ReadZip(path);
+  return ReadArchiveTensors(path, ReadWholeFile(path));
+}
+
+bool AllFinite(const StoredTensor& t) {
+  const std::size_t n = t.bytes.size() / static_cast<std::size_t>(ElementBytes(t.type));
+  for (std::size_t i = 0; i < n; ++i) {
+    if (t.type == StoredType::kFloat32) {
+      float v;
+      std::memcpy(&v, t.bytes.data() + 4 * i, 4);
+      if (!std::isfinite(v)) return false;
+    } else if (t.type == StoredType::kFloat64) {
+      double v;
+      std::memcpy(&v, t.bytes.data() + 8 * i, 8);
+      if (!std::isfinite(v)) return false;
+    }
+  }
+  return true;
+}
+
+bool AnyNegative(const StoredTensor& t) {
+  const std::size_t n = t.bytes.size() / static_cast<std::size_t>(ElementBytes(t.type));
+  for (std::size_t i = 0; i < n; ++i) {
+    bool negative = false;
+    if (t.type == StoredType::kFloat32) {
+      float v;
+      std::memcpy(&v, t.bytes.data() + 4 * i, 4);
+      negative = v < 0;
+    } else if (t.type == StoredType::kFloat64) {
+      double v;
+      std::memcpy(&v, t.bytes.data() + 8 * i, 8);
+      negative = v < 0;
+    } else {
+      std::int64_t v;
+      std::memcpy(&v, t.bytes.data() + 8 * i, 8);
+      negative = v < 0;
+    }
+    if (negative) return true;
+  }
+  return false;
+}
+
+std::map<std::string, StoredTensor> ReadArchiveTensors(const std::string& path, const std::string& bytes) {
+  const std::map<std::string, std::string> records = ReadZip(path, bytes);
   // LibTorch names the records <archive>/data.pkl and <archive>/data/<key>; the archive name is
   // the file's name at save time.
   const std::string* pickle = nullptr;

@@ -31,4 +31,13 @@ const char* ToString(StoredType type);
 /// "<path>: <part>: <what>" on any of these.
 std::map<std::string, StoredTensor> ReadPolicyTensors(const std::string& path);
 
+/// The same for an archive already in memory (a checkpoint file whose manifest CRC was checked);
+/// `where` names it in the messages.
+std::map<std::string, StoredTensor> ReadArchiveTensors(const std::string& where, const std::string& bytes);
+
+/// False if a floating-point tensor holds NaN or an infinity (integer tensors: true).
+bool AllFinite(const StoredTensor& t);
+/// True if any element is below zero.
+bool AnyNegative(const StoredTensor& t);
+
 }  // namespace vp::learning

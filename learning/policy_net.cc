@@ -2,6 +2,7 @@
 
 #include "core/base/atomic_file.h"
 #include "core/base/config_reader.h"
+#include "core/base/format.h"
 #include "learning/policy_file.h"
 
 #include <dlfcn.h>
@@ -240,13 +241,12 @@ void SavePolicy(PolicyNet& net, const std::string& path) {
   io::WriteFileAtomically(path, SerializePolicy(net));
 }
 
-PolicyNet LoadPolicy(const std::string& path, const EncoderKind* expected) {
-  if (!std::filesystem::is_regular_file(path)) {
-    throw io::ConfigError(path + ": policy file not found");
-  }
-  // Our own reader: no byte of the file reaches LibTorch's deserialiser (policy_file.h).
-  const std::map<std::string, StoredTensor> file = ReadPolicyTensors(path);
-  // Read the architecture first, then build the matching net and copy every tensor in.
+namespace {
+
+// The architecture record of a policy archive, every field range-checked (the ranges `train`
+// accepts) before anything is allocated from it.
+NetConfig ReadArchitecture(const std::string& path, const std::map<std::string, StoredTensor>& file,
+                           const EncoderKind* expected) {
   const auto arch_it = file.find("arch");
   const auto arch_real_it = file.find("arch_real");
   if (arch_it == file.end() || arch_real_it == file.end()) {
@@ -297,7 +297,13 @@ PolicyNet LoadPolicy(const std::string& path, const EncoderKind* expected) {
                           std::to_string(core::kEgoFeatures) + " / " +
                           std::to_string(core::kEntityFeatures));
   }
-  PolicyNet net(c);
+  return c;
+}
+
+// Copies every parameter and buffer of `net` from `file` after checking all of them: the same
+// set of names, each tensor's shape and type, finite values, no negative variance or count.
+// Nothing is written into `net` unless every check passes.
+void CopyTensors(const std::string& path, const std::map<std::string, StoredTensor>& file, PolicyNet& net) {
   std::vector<std::pair<std::string, torch::Tensor>> tensors;
   for (const auto& p : net->named_parameters()) tensors.emplace_back(p.key(), p.value());
   for (const auto& p : net->named_buffers()) tensors.emplace_back(p.key(), p.value());
@@ -308,7 +314,7 @@ PolicyNet LoadPolicy(const std::string& path, const EncoderKind* expected) {
       }
     }
   }
-  torch::NoGradGuard no_grad;
+  std::vector<std::pair<torch::Tensor, const StoredTensor*>> copies;
   for (auto& [name, tensor] : tensors) {
     const auto it = file.find(name);
     if (it == file.end()) throw io::ConfigError(path + ": " + name + ": missing");
@@ -318,20 +324,57 @@ PolicyNet LoadPolicy(const std::string& path, const EncoderKind* expected) {
                             " of " + ToString(got.type) + ", the architecture needs " +
                             c10::str(tensor.sizes()) + " of " + ToString(TypeOf(tensor)));
     }
-    // Same sizes and type as a contiguous CPU tensor: the bytes are its elements.
-    TORCH_INTERNAL_ASSERT(tensor.is_contiguous());
-    std::memcpy(tensor.data_ptr(), got.bytes.data(), got.bytes.size());
-    if (tensor.is_floating_point() && !torch::isfinite(tensor).all().item<bool>()) {
-      throw io::ConfigError(path + ": " + name + ": holds NaN or infinite values");
-    }
+    if (!AllFinite(got)) throw io::ConfigError(path + ": " + name + ": holds NaN or infinite values");
+    copies.emplace_back(tensor, &got);
   }
-  std::map<std::string, torch::Tensor> loaded(tensors.begin(), tensors.end());
   for (const char* var : {"ego_var", "ent_var", "ego_count", "ent_count"}) {
-    if ((loaded.at(var) < 0).any().item<bool>()) {
+    if (AnyNegative(file.at(var))) {
       throw io::ConfigError(path + ": " + var + ": holds negative values (a variance or count)");
     }
   }
+  torch::NoGradGuard no_grad;
+  for (auto& [tensor, got] : copies) {
+    // Same sizes and type as a contiguous CPU tensor: the bytes are its elements.
+    TORCH_INTERNAL_ASSERT(tensor.is_contiguous());
+    if (!got->bytes.empty()) std::memcpy(tensor.data_ptr(), got->bytes.data(), got->bytes.size());
+  }
+}
+
+}  // namespace
+
+PolicyNet LoadPolicy(const std::string& path, const EncoderKind* expected) {
+  if (!std::filesystem::is_regular_file(path)) {
+    throw io::ConfigError(path + ": policy file not found");
+  }
+  // Our own reader: no byte of the file reaches LibTorch's deserialiser (policy_file.h).
+  const std::map<std::string, StoredTensor> file = ReadPolicyTensors(path);
+  // Read the architecture first, then build the matching net and copy every tensor in.
+  PolicyNet net(ReadArchitecture(path, file, expected));
+  CopyTensors(path, file, net);
   return net;
+}
+
+void LoadPolicyState(const std::string& where, const std::string& bytes, PolicyNet& net) {
+  const std::map<std::string, StoredTensor> file = ReadArchiveTensors(where, bytes);
+  const NetConfig& want = net->config();
+  const NetConfig got = ReadArchitecture(where, file, &want.encoder);
+  // The net was built from the training config: the file must be of that architecture.
+  auto same = [&](const char* field, double a, double b) {
+    if (a != b) {
+      throw io::ConfigError(where + ": architecture." + field + ": value " + io::Format("%g", a) +
+                            " differs from the training config's " + io::Format("%g", b));
+    }
+  };
+  same("hidden1", got.hidden1, want.hidden1);
+  same("hidden2", got.hidden2, want.hidden2);
+  if (want.encoder == EncoderKind::kDeepSet) {
+    same("pooling", double(got.pooling), double(want.pooling));
+    same("embedding", got.embedding, want.embedding);
+  } else {
+    same("nno_k", got.nno_k, want.nno_k);
+  }
+  same("sensing_range", got.sensing_range, want.sensing_range);
+  CopyTensors(where, file, net);
 }
 
 }  // namespace vp::learning

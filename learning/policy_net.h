@@ -84,6 +84,11 @@ void SavePolicy(PolicyNet& net, const std::string& path);
 /// Loads a policy file; throws io::ConfigError if missing, not a policy, of another encoder
 /// kind than `expected` (unless null) or built for other observation sizes.
 PolicyNet LoadPolicy(const std::string& path, const EncoderKind* expected);
+/// Restores a checkpoint's model file (`bytes`, SerializePolicy's format; `where` names it in
+/// messages) into `net`, read by the policy-file reader: its architecture must be the net's, and
+/// every tensor's shape, type and values are checked before anything is copied. Throws
+/// io::ConfigError "<where>: <tensor or field>: <what>".
+void LoadPolicyState(const std::string& where, const std::string& bytes, PolicyNet& net);
 
 /// Sets LibTorch's intra-op threads and, when the BLAS is OpenBLAS, its own thread count: an
 /// OpenBLAS that keeps one thread per core splits some products differently, so the same seed

@@ -1,13 +1,14 @@
 #include "learning/trainer.h"
 
 #include "core/base/atomic_file.h"
-#include "core/base/crc32.h"
 #include "core/base/format.h"
+#include "core/base/manifested_directory.h"
 #include "core/metrics.h"
 #include "core/observation.h"
 #include "core/base/rng.h"
 #include "core/simulator.h"
 #include "learning/behaviour_cloning.h"
+#include "learning/policy_file.h"
 #include "learning/policy_net.h"
 #include "learning/ppo.h"
 
@@ -21,7 +22,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <numeric>
+#include <optional>
+#include <set>
 #include <sstream>
 #include <unistd.h>
 
@@ -416,11 +420,150 @@ void WriteCurve(const std::string& path, const std::vector<CurveRow>& curve) {
 // The files of a checkpoint directory (see SaveCheckpoint).
 const char* const kCheckpointFiles[] = {"model.pt", "optimizer.pt", "critic_optimizer.pt", "state.json"};
 
+// The Adam optimiser's state as named tensors in the policy files' archive format (a module of
+// buffers, written by torch::save, read back by our own reader; no byte of a checkpoint reaches
+// LibTorch's unpickler):
+//   format   int64 [3]: version, number of parameters, amsgrad (0/1)
+//   options  float64 [5]: lr, beta1, beta2, eps, weight_decay
+//   step_<i>, exp_avg_<i>, exp_avg_sq_<i> (and max_exp_avg_sq_<i> with amsgrad) for each
+//   parameter i (the optimiser's order) that has state; step int64 [1], the others the
+//   parameter's shape and type.
+constexpr std::int64_t kAdamFormat = 1;
+
 template <typename T>
-std::string Serialize(const T& value) {
+std::vector<T> Elements(const StoredTensor& t) {
+  std::vector<T> v(t.bytes.size() / sizeof(T));
+  if (!v.empty()) std::memcpy(v.data(), t.bytes.data(), v.size() * sizeof(T));
+  return v;
+}
+
+const torch::optim::AdamParamState* AdamStateOf(const torch::optim::Adam& opt, const torch::Tensor& p) {
+  const auto it = opt.state().find(c10::guts::to_string(p.unsafeGetTensorImpl()));
+  return it == opt.state().end() ? nullptr : static_cast<const torch::optim::AdamParamState*>(it->second.get());
+}
+
+std::string SerializeAdam(const torch::optim::Adam& opt) {
+  TORCH_INTERNAL_ASSERT(opt.param_groups().size() == 1);
+  const auto& group = opt.param_groups()[0];
+  const auto& o = static_cast<const torch::optim::AdamOptions&>(group.options());
+  auto m = std::make_shared<torch::nn::Module>();
+  const std::vector<torch::Tensor>& params = group.params();
+  m->register_buffer("format", torch::tensor({kAdamFormat, static_cast<std::int64_t>(params.size()),
+                                              std::int64_t(o.amsgrad() ? 1 : 0)}));
+  m->register_buffer("options", torch::tensor({o.lr(), std::get<0>(o.betas()), std::get<1>(o.betas()),
+                                               o.eps(), o.weight_decay()}, torch::kFloat64));
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    const torch::optim::AdamParamState* st = AdamStateOf(opt, params[i]);
+    if (!st) continue;  // no step taken for this parameter yet
+    const std::string n = std::to_string(i);
+    m->register_buffer("step_" + n, torch::tensor({static_cast<std::int64_t>(st->step())}));
+    m->register_buffer("exp_avg_" + n, st->exp_avg().contiguous());
+    m->register_buffer("exp_avg_sq_" + n, st->exp_avg_sq().contiguous());
+    if (st->max_exp_avg_sq().defined()) m->register_buffer("max_exp_avg_sq_" + n, st->max_exp_avg_sq().contiguous());
+  }
   std::ostringstream bytes;
-  torch::save(value, bytes);
+  torch::save(m, bytes);
   return bytes.str();
+}
+
+// Restores SerializeAdam's file (`where` names it) into a freshly built `opt` of the same
+// parameters, every tensor's shape, type and values checked before anything is allocated or set.
+void RestoreAdam(const std::string& where, const std::string& bytes, torch::optim::Adam& opt) {
+  const std::map<std::string, StoredTensor> file = ReadArchiveTensors(where, bytes);
+  auto fail = [&where](const std::string& tensor, const std::string& what) {
+    throw io::ConfigError(where + ": " + tensor + ": " + what);
+  };
+  std::set<std::string> used;  // names of the file this state has a place for
+  auto get = [&](const std::string& name, StoredType type, const std::vector<std::int64_t>& sizes) -> const StoredTensor* {
+    const auto it = file.find(name);
+    if (it == file.end()) return nullptr;
+    used.insert(name);
+    const StoredTensor& t = it->second;
+    if (t.type != type || t.sizes != sizes) {
+      fail(name, "shape " + c10::str(c10::IntArrayRef(t.sizes)) + " of " + ToString(t.type) + ", expected " +
+                     c10::str(c10::IntArrayRef(sizes)) + " of " + ToString(type));
+    }
+    if (!AllFinite(t)) fail(name, "holds NaN or infinite values");
+    return &t;
+  };
+  TORCH_INTERNAL_ASSERT(opt.param_groups().size() == 1);
+  auto& group = opt.param_groups()[0];
+  const std::vector<torch::Tensor>& params = group.params();
+  const StoredTensor* format = get("format", StoredType::kInt64, {3});
+  if (!format) fail("format", "missing (not an optimiser state of this version; start a new run)");
+  const std::vector<std::int64_t> f = Elements<std::int64_t>(*format);
+  if (f[0] != kAdamFormat) fail("format", "version " + std::to_string(f[0]) + " is not supported (1)");
+  if (f[1] != static_cast<std::int64_t>(params.size())) {
+    fail("format", "value " + std::to_string(f[1]) + " parameters; the training config's net has " +
+                       std::to_string(params.size()));
+  }
+  if (f[2] != 0 && f[2] != 1) fail("format", "amsgrad value " + std::to_string(f[2]) + " is not 0 or 1");
+  const bool amsgrad = f[2] == 1;
+  const StoredTensor* options = get("options", StoredType::kFloat64, {5});
+  if (!options) fail("options", "missing");
+  const std::vector<double> o = Elements<double>(*options);
+  if (o[0] < 0.0) fail("options", "lr value " + io::Format("%g", o[0]) + " is negative");
+  for (int b : {1, 2}) {
+    if (o[b] < 0.0 || o[b] >= 1.0) {
+      fail("options", "beta" + std::to_string(b) + " value " + io::Format("%g", o[b]) + " must be in [0, 1)");
+    }
+  }
+  if (o[3] <= 0.0) fail("options", "eps value " + io::Format("%g", o[3]) + " must be > 0");
+  if (o[4] < 0.0) fail("options", "weight_decay value " + io::Format("%g", o[4]) + " is negative");
+
+  struct Entry {
+    std::size_t param;
+    std::int64_t step;
+    const StoredTensor *exp_avg, *exp_avg_sq, *max_exp_avg_sq;
+  };
+  std::vector<Entry> entries;
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    const std::string n = std::to_string(i);
+    const std::vector<std::int64_t> shape = params[i].sizes().vec();
+    const StoredType type = StoredType::kFloat32;
+    if (params[i].scalar_type() != torch::kFloat32) throw std::logic_error("optimiser parameter not float32");
+    const StoredTensor* step = get("step_" + n, StoredType::kInt64, {1});
+    Entry e{i, 0, get("exp_avg_" + n, type, shape), get("exp_avg_sq_" + n, type, shape),
+            get("max_exp_avg_sq_" + n, type, shape)};
+    const int present = (step != nullptr) + (e.exp_avg != nullptr) + (e.exp_avg_sq != nullptr);
+    if (present == 0 && !e.max_exp_avg_sq) continue;
+    if (present != 3) fail("step_" + n, "parameter " + n + "'s state is incomplete (needs step, exp_avg, exp_avg_sq)");
+    if (amsgrad != (e.max_exp_avg_sq != nullptr)) {
+      fail("max_exp_avg_sq_" + n, amsgrad ? "missing (amsgrad)" : "present without amsgrad");
+    }
+    e.step = Elements<std::int64_t>(*step)[0];
+    // Bias correction divides by 1 - beta^step: step 0 is a division by zero.
+    if (e.step < 1 || e.step > (std::int64_t(1) << 53)) {
+      fail("step_" + n, "value " + std::to_string(e.step) + " must be in [1, 2^53]");
+    }
+    if (AnyNegative(*e.exp_avg_sq)) fail("exp_avg_sq_" + n, "holds negative values (a second moment)");
+    if (e.max_exp_avg_sq && AnyNegative(*e.max_exp_avg_sq)) {
+      fail("max_exp_avg_sq_" + n, "holds negative values (a second moment)");
+    }
+    entries.push_back(e);
+  }
+  if (file.size() != used.size()) {
+    for (const auto& [name, t] : file) {
+      if (!used.count(name)) fail(name, "not a tensor of this optimiser's state");
+    }
+  }
+  // Every check passed: set the state (the optimiser is fresh) and the options it was saved with.
+  auto tensor = [](const StoredTensor& t) {
+    torch::Tensor out = torch::empty(t.sizes, torch::kFloat32);
+    if (!t.bytes.empty()) std::memcpy(out.data_ptr(), t.bytes.data(), t.bytes.size());
+    return out;
+  };
+  opt.state().clear();
+  for (const Entry& e : entries) {
+    auto st = std::make_unique<torch::optim::AdamParamState>();
+    st->step(e.step);
+    st->exp_avg(tensor(*e.exp_avg));
+    st->exp_avg_sq(tensor(*e.exp_avg_sq));
+    if (e.max_exp_avg_sq) st->max_exp_avg_sq(tensor(*e.max_exp_avg_sq));
+    opt.state()[c10::guts::to_string(params[e.param].unsafeGetTensorImpl())] = std::move(st);
+  }
+  auto& options_out = static_cast<torch::optim::AdamOptions&>(group.options());
+  options_out.lr(o[0]).betas({o[1], o[2]}).eps(o[3]).weight_decay(o[4]).amsgrad(amsgrad);
 }
 
 std::string StateJson(const core::Rng& rng, const TrainerState& st) {
@@ -448,88 +591,10 @@ std::string StateJson(const core::Rng& rng, const TrainerState& st) {
 
 
 // A checkpoint is a directory OUT/checkpoints/<iteration>/ holding the trainer's files and the
-// manifest OUT/checkpoint.json, written last, that names it with every file's size and CRC-32.
-// Each file is written and fsynced before the directory is renamed into place and the manifest
-// renamed over the old one; older directories are deleted only after that. A kill at any
-// instruction leaves the manifest pointing at a complete directory (the new or the previous
-// one); every failed write throws.
-void SaveCheckpoint(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& files,
-                    int iteration) {
-  const fs::path root = fs::path(dir) / "checkpoints";
-  const std::string name = io::Format("%08d", iteration);
-  const fs::path final_dir = root / name;
-  const fs::path tmp = root / (name + ".tmp." + std::to_string(::getpid()));
-  fs::create_directories(root);
-  fs::remove_all(tmp);
-  fs::create_directory(tmp);
-  nlohmann::json manifest;
-  manifest["format"] = 1;
-  manifest["directory"] = "checkpoints/" + name;
-  manifest["iteration"] = iteration;
-  try {
-    for (const auto& [file, bytes] : files) {
-      io::WriteFileDurably((tmp / file).string(), bytes);
-      manifest["files"][file] = {{"bytes", bytes.size()}, {"crc32", io::Crc32(bytes)}};
-    }
-  } catch (...) {
-    std::error_code ec;
-    fs::remove_all(tmp, ec);  // give the space back; the manifest still names the last good one
-    throw;
-  }
-  io::SyncPath(tmp.string(), nullptr);
-  // Only a directory no manifest names can sit here (left by a kill before the manifest).
-  fs::remove_all(final_dir);
-  fs::rename(tmp, final_dir);
-  io::SyncParentDirectory(final_dir.string());
-  io::WriteFileAtomically((fs::path(dir) / "checkpoint.json").string(), manifest.dump(2) + "\n");
-  for (const auto& entry : fs::directory_iterator(root)) {
-    if (entry.path().filename() != name) fs::remove_all(entry.path());
-  }
-}
-
-// The files of the checkpoint the manifest names, each checked against its size and CRC-32;
-// empty if there is no manifest. A manifest or file that does not check out is bad input:
-// ConfigError naming the file.
-std::vector<std::pair<std::string, std::string>> ReadCheckpoint(const std::string& dir, std::string* where) {
-  const std::string manifest_path = (fs::path(dir) / "checkpoint.json").string();
-  if (!fs::exists(manifest_path)) return {};
-  auto fail = [](const std::string& at, const std::string& what) {
-    throw io::ConfigError(at + ": " + what);
-  };
-  nlohmann::json manifest;
-  {
-    std::ifstream in(manifest_path);
-    manifest = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
-  }
-  if (manifest.is_discarded() || !manifest.is_object()) fail(manifest_path, "manifest: malformed JSON");
-  if (!manifest.contains("directory") || !manifest["directory"].is_string() ||
-      !manifest.contains("files") || !manifest["files"].is_object()) {
-    fail(manifest_path, "manifest: needs 'directory' and 'files'");
-  }
-  const std::string sub = manifest["directory"].get<std::string>();
-  if (sub.rfind("checkpoints/", 0) != 0 || sub.find("..") != std::string::npos) {
-    fail(manifest_path, "directory: value '" + sub + "' is not under checkpoints/");
-  }
-  std::vector<std::pair<std::string, std::string>> files;
-  for (const char* name : kCheckpointFiles) {
-    const fs::path file = fs::path(dir) / sub / name;
-    const auto& entry = manifest["files"][name];
-    if (!entry.is_object() || !entry.contains("bytes") || !entry["bytes"].is_number_unsigned() ||
-        !entry.contains("crc32") || !entry["crc32"].is_number_unsigned()) {
-      fail(manifest_path, std::string("files.") + name + ": missing size or CRC");
-    }
-    std::ifstream in(file, std::ios::binary);
-    if (!in) fail(file.string(), "checkpoint file: missing");
-    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (bytes.size() != entry["bytes"].get<std::uint64_t>() ||
-        io::Crc32(bytes) != entry["crc32"].get<std::uint64_t>()) {
-      fail(file.string(), "checkpoint file: size or CRC-32 differs from " + manifest_path +
-                              " (corrupt checkpoint)");
-    }
-    files.emplace_back(name, std::move(bytes));
-  }
-  *where = (fs::path(dir) / sub).string();
-  return files;
+// manifest OUT/checkpoint.json, written last, that names it with every file's size and CRC-32
+// (io::ManifestedDirectory: a kill at any instruction leaves a complete checkpoint named).
+io::ManifestedDirectory Checkpoints(const std::string& dir) {
+  return io::ManifestedDirectory(dir, {"checkpoint.json", "checkpoints", "iteration", 8});
 }
 
 void RestoreState(const std::vector<std::pair<std::string, std::string>>& files, const std::string& where,
@@ -544,16 +609,11 @@ void RestoreState(const std::vector<std::pair<std::string, std::string>>& files,
     }
     throw io::ConfigError(where + ": checkpoint: file " + name + " missing");
   };
-  try {
-    std::istringstream model(find("model.pt")), optimizer(find("optimizer.pt")),
-        critic(find("critic_optimizer.pt"));
-    torch::load(net, model);
-    torch::load(opt, optimizer);
-    torch::load(critic_opt, critic);
-  } catch (const c10::Error& e) {
-    const std::string what = e.what_without_backtrace();
-    fail(where, "checkpoint: does not match this training config (" + what.substr(0, what.find('\n')) + ")");
-  }
+  // Our own readers, every shape and value checked before it is used (no byte of a
+  // checkpoint reaches LibTorch's unpickler, which trusts its input).
+  LoadPolicyState(where + "/model.pt", find("model.pt"), net);
+  RestoreAdam(where + "/optimizer.pt", find("optimizer.pt"), opt);
+  RestoreAdam(where + "/critic_optimizer.pt", find("critic_optimizer.pt"), critic_opt);
   const std::string state_path = where + "/state.json";
   try {
     const nlohmann::json j = nlohmann::json::parse(find("state.json"));
@@ -907,9 +967,9 @@ struct LocalTrainer::Impl {
   }
 
   std::vector<std::pair<std::string, std::string>> Files() {
-    std::vector<std::pair<std::string, std::string>> files = {{kCheckpointFiles[0], Serialize(net)},
-                                                              {kCheckpointFiles[1], Serialize(opt)},
-                                                              {kCheckpointFiles[2], Serialize(critic_opt)},
+    std::vector<std::pair<std::string, std::string>> files = {{kCheckpointFiles[0], SerializePolicy(net)},
+                                                              {kCheckpointFiles[1], SerializeAdam(opt)},
+                                                              {kCheckpointFiles[2], SerializeAdam(critic_opt)},
                                                               {kCheckpointFiles[3], StateJson(rng, st)}};
     if (data.size() > 0) files.emplace_back(kDaggerDataFile, SerializeDemoSet(data));
     return files;
@@ -1081,19 +1141,10 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
     throw io::ConfigError("--steps: value " + std::to_string(request.env_steps) + " must be > 0");
   }
   const core::Model model = core::Model::Load(request.scenario);
-  io::EnsureWritableDirectory(request.out_dir);
-  if (!request.resume && !fs::is_empty(request.out_dir)) {
-    // A fresh run must not mix its curve, policy and checkpoints with another run's.
-    if (!request.force) {
-      throw io::ConfigError("--out: " + request.out_dir +
-                            ": directory is not empty (another run's files); pass --resume to "
-                            "continue it, --force to replace it, or choose a new one");
-    }
-    for (const char* name : {"checkpoint.json", "checkpoints", "checkpoint", "checkpoint.tmp",
-                             "checkpoint.old", "policy.pt", "learning_curve.csv", "snapshots"}) {
-      fs::remove_all(fs::path(request.out_dir) / name);
-    }
-  }
+  // A fresh run must not mix its curve, policy and checkpoints with another run's.
+  io::PrepareRunDirectory(request.out_dir, request.resume, request.force,
+                          {"checkpoint.json", "checkpoints", "checkpoint", "checkpoint.tmp",
+                           "checkpoint.old", "policy.pt", "learning_curve.csv", "snapshots"});
   if (request.resume && !fs::exists(fs::path(request.out_dir) / "checkpoint.json") &&
       fs::exists(fs::path(request.out_dir) / "checkpoint")) {
     throw io::ConfigError(request.out_dir + "/checkpoint: checkpoint: written by an older version "
@@ -1110,12 +1161,10 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
   world.bc_demos = request.bc_demos;
   LocalTrainer trainer(config, {world}, request.seed);
   LocalTrainer::Impl& t = *trainer.impl_;
-  std::string where;
-  const auto files = request.resume ? ReadCheckpoint(request.out_dir, &where)
-                                    : std::vector<std::pair<std::string, std::string>>{};
-  const bool resumed = !files.empty();
+  const auto checkpoint = request.resume ? Checkpoints(request.out_dir).Read() : std::nullopt;
+  const bool resumed = checkpoint.has_value();
   if (resumed) {
-    t.Restore(files, where);
+    t.Restore(checkpoint->files, checkpoint->directory);
   } else if (request.resume) {
     std::cerr << "no checkpoint in " << request.out_dir << "/checkpoint: starting fresh\n";
   }
@@ -1157,7 +1206,7 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
     if (request.progress && st.iteration % 25 == 0) PrintTimeShares(t.phase_times);
     const bool last = st.env_steps >= request.env_steps;
     if (last || st.iteration % config.checkpoint_every == 0) {
-      SaveCheckpoint(request.out_dir, t.Files(), st.iteration);
+      Checkpoints(request.out_dir).Save(st.iteration, t.Files());
       SavePolicy(t.net, policy_path);
       WriteCurve(request.out_dir + "/learning_curve.csv", st.curve);
     }

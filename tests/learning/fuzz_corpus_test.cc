@@ -70,6 +70,10 @@ TEST(FuzzCorpusTest, PolicySeedsLoadOrAreRefusedAtTheirCheck) {
       {"bad_pickle_mark.pt", "data.pkl: MARK above the stack"},
       // Found by fuzz_policy (out-of-memory in LibTorch's Unpickler::setInput, 22 GB), CRC repaired.
       {"regression-b428ee7d.pt", "data.pkl: memo index 1389819799 out of order"},
+      // A checkpoint's model.pt and optimizer.pt (`vertiport train` with hidden sizes 4, one
+      // iteration): the same archive reader reads both on --resume.
+      {"checkpoint_model.pt", ""},
+      {"checkpoint_optimizer.pt", "architecture: no record"},
   };
   ExpectOutcomes("tests/fuzz/corpus/fuzz_policy", outcomes,
                  [](const std::string& name, const std::string& path) {

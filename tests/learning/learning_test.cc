@@ -2,16 +2,23 @@
 
 #include "core/demonstrations.h"
 #include "core/base/config_reader.h"
+#include "core/base/crc32.h"
 #include "learning/behaviour_cloning.h"
 #include "learning/learned_controller.h"
+#include "learning/policy_file.h"
 #include "learning/policy_net.h"
 #include "learning/ppo.h"
 #include "learning/trainer.h"
 #include "tests/temp_dir.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
+#include <cstring>
 #include <filesystem>
+#include <functional>
+#include <map>
+#include <sstream>
 #include <fstream>
 #include <numeric>
 #include <unistd.h>
@@ -321,6 +328,11 @@ TrainConfig SmallConfig() {
 
 using TrainingTest = TempDir;
 
+std::string ReadBytesOf(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
 TEST_F(TrainingTest, ResumeGivesTheSameResultAsAnUninterruptedRun) {
   const std::string scenario = TrivialScenario(dir_);
   TrainRequest first;
@@ -353,6 +365,33 @@ TEST_F(TrainingTest, ResumeGivesTheSameResultAsAnUninterruptedRun) {
   int lines = 0;
   for (std::string line; std::getline(curve, line);) ++lines;
   EXPECT_EQ(lines, 3);
+}
+
+TEST_F(TrainingTest, ResumeDuringTheCriticWarmUpGivesTheSameResult) {
+  // Both optimisers' states cross the checkpoint: the critic's (stepped in the warm-up
+  // iterations) and the full one's (stepped after them).
+  TrainConfig config = SmallConfig();
+  config.critic_warmup_iterations = 2;
+  const std::string scenario = TrivialScenario(dir_);
+  TrainRequest first;
+  first.scenario = scenario;
+  first.env_steps = 1;
+  first.seed = 7;
+  first.out_dir = Path("interrupted");
+  first.progress = false;
+  const TrainOutcome one = Train(config, first);
+  ASSERT_EQ(one.iterations, 1);
+  TrainRequest second = first;
+  second.env_steps = 3 * one.env_steps;  // two more iterations of equal length (one world, fixed episodes)
+  second.resume = true;
+  const TrainOutcome resumed = Train(config, second);
+  TrainRequest straight = second;
+  straight.resume = false;
+  straight.out_dir = Path("straight");
+  const TrainOutcome uninterrupted = Train(config, straight);
+  ASSERT_EQ(resumed.iterations, uninterrupted.iterations);
+  ASSERT_GE(resumed.iterations, 2);
+  EXPECT_EQ(ReadBytesOf(resumed.policy_path), ReadBytesOf(uninterrupted.policy_path));
 }
 
 // Class: checkpointing under a kill at any instruction and corrupt checkpoints. The states a
@@ -407,6 +446,153 @@ TEST_F(TrainingTest, ResumeUsesTheManifestsCheckpointAndRefusesCorruptOnes) {
   } catch (const io::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("CRC-32"), std::string::npos) << e.what();
   }
+}
+
+// Class: crafted checkpoints. The manifest's sizes and CRC-32s match (an attacker or a bug can
+// write both), so only the readers behind it stand between the bytes and an allocation:
+// model.pt goes through the policy-file reader (architecture range-checked and compared with
+// the training config, every tensor's shape checked before anything is allocated), the Adam
+// states through the same archive reader with every shape, step and moment checked. Each is
+// refused with one ConfigError line naming the file and the tensor or field.
+std::string ReadBytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// The optimiser state file `bytes` with `edit` applied to its tensors (rewritten as a module of
+// buffers, the format the trainer writes).
+std::string EditedArchive(const std::string& bytes,
+                          const std::function<void(std::map<std::string, torch::Tensor>*)>& edit) {
+  const fs::path tmp = core::testing::MakeTempDir("archive") / "in.pt";
+  std::ofstream(tmp, std::ios::binary) << bytes;
+  std::map<std::string, torch::Tensor> tensors;
+  for (const auto& [name, t] : ReadPolicyTensors(tmp.string())) {
+    const auto type = t.type == StoredType::kFloat32   ? torch::kFloat32
+                      : t.type == StoredType::kFloat64 ? torch::kFloat64
+                                                       : torch::kInt64;
+    torch::Tensor x = torch::empty(t.sizes, type);
+    std::memcpy(x.data_ptr(), t.bytes.data(), t.bytes.size());
+    tensors[name] = x;
+  }
+  fs::remove_all(tmp.parent_path());
+  edit(&tensors);
+  auto m = std::make_shared<torch::nn::Module>();
+  for (const auto& [name, t] : tensors) m->register_buffer(name, t);
+  std::ostringstream out;
+  torch::save(m, out);
+  return out.str();
+}
+
+TEST_F(TrainingTest, CraftedCheckpointsWithMatchingManifestsAreRefused) {
+  const std::string scenario = TrivialScenario(dir_);
+  TrainRequest first;
+  first.scenario = scenario;
+  first.env_steps = 1;
+  first.seed = 5;
+  first.out_dir = Path("run");
+  first.progress = false;
+  const TrainOutcome one = Train(SmallConfig(), first);
+  ASSERT_EQ(one.iterations, 1);
+  const fs::path checkpoint = fs::path(Path("run")) / "checkpoints" / "00000001";
+  const std::string optimizer = ReadBytes(checkpoint / "optimizer.pt");
+  const std::string critic = ReadBytes(checkpoint / "critic_optimizer.pt");
+  int k = 0;
+  // Copies the run, puts `bytes` in as `file` with a matching manifest entry, resumes, and
+  // expects a ConfigError "<that file>: ...<field>...".
+  auto expect_refused = [&](const std::string& file, const std::string& bytes, const std::string& field) {
+    const fs::path run = Path("crafted" + std::to_string(k++));
+    fs::copy(Path("run"), run, fs::copy_options::recursive);
+    const fs::path target = run / "checkpoints" / "00000001" / file;
+    std::ofstream(target, std::ios::binary | std::ios::trunc) << bytes;
+    nlohmann::json manifest = nlohmann::json::parse(ReadBytes(run / "checkpoint.json"));
+    manifest["files"][file] = {{"bytes", bytes.size()}, {"crc32", io::Crc32(bytes)}};
+    std::ofstream(run / "checkpoint.json", std::ios::trunc) << manifest.dump(2) << "\n";
+    TrainRequest resume = first;
+    resume.out_dir = run.string();
+    resume.env_steps = one.env_steps + 1;
+    resume.resume = true;
+    try {
+      Train(SmallConfig(), resume);
+      ADD_FAILURE() << field << ": crafted " << file << " accepted";
+    } catch (const io::ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(what.rfind(target.string() + ": ", 0), 0u) << what;
+      EXPECT_NE(what.find(field), std::string::npos) << what;
+      EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+    }
+  };
+  auto net_file = [](const std::function<void(NetConfig*)>& arch, const std::function<void(PolicyNet&)>& edit) {
+    NetConfig c;
+    c.hidden1 = c.hidden2 = 32;  // SmallConfig's
+    arch(&c);
+    torch::manual_seed(1);
+    PolicyNet net(c);
+    torch::NoGradGuard no_grad;
+    edit(net);
+    return SerializePolicy(net);
+  };
+  auto none = [](PolicyNet&) {};
+  auto same = [](NetConfig*) {};
+  // model.pt of another architecture, and one whose record asks for 4e12-wide layers.
+  expect_refused("model.pt", net_file([](NetConfig* c) { c->hidden1 = 64; }, none),
+                 "architecture.hidden1: value 64 differs from the training config's 32");
+  expect_refused("model.pt", net_file([](NetConfig* c) { c->encoder = EncoderKind::kNno; }, none), "is a nno policy");
+  expect_refused("model.pt", net_file(same, [](PolicyNet& n) {
+                   for (auto& b : n->named_buffers()) if (b.key() == "arch") b.value()[5].fill_(4'000'000'000'000);
+                 }), "architecture.embedding: value 4000000000000");
+  expect_refused("model.pt", net_file(same, [](PolicyNet& n) {
+                   for (auto& p : n->named_parameters()) if (p.key() == "critic.2.weight") p.value()[0][0] = NAN;
+                 }), "critic.2.weight: holds NaN");
+  // The fuzzer's input that made LibTorch's unpickler allocate 22 GB, as model.pt and as
+  // an optimiser state.
+  const std::string fuzz = ReadBytes("tests/fuzz/corpus/fuzz_policy/regression-b428ee7d.pt");
+  ASSERT_FALSE(fuzz.empty());
+  expect_refused("model.pt", fuzz, "memo index 1389819799");
+  expect_refused("optimizer.pt", fuzz, "memo index 1389819799");
+  // Adam states: NaN or negative moments, a wrong or huge shape, a step of 0, a stray tensor.
+  auto edited = [&](const std::string& bytes, const std::function<void(std::map<std::string, torch::Tensor>*)>& edit) {
+    return EditedArchive(bytes, edit);
+  };
+  expect_refused("optimizer.pt", edited(optimizer, [](auto* t) { t->at("exp_avg_sq_0").view(-1)[0] = NAN; }),
+                 "exp_avg_sq_0: holds NaN");
+  expect_refused("optimizer.pt", edited(optimizer, [](auto* t) { t->at("exp_avg_2").view(-1)[0] = INFINITY; }),
+                 "exp_avg_2: holds NaN or infinite");
+  expect_refused("optimizer.pt", edited(optimizer, [](auto* t) { t->at("exp_avg_sq_5").view(-1)[0] = -1.0f; }),
+                 "exp_avg_sq_5: holds negative values");
+  // The critic's optimiser has taken no step yet (no warm-up iterations): a state of one
+  // parameter without its moments.
+  expect_refused("critic_optimizer.pt", edited(critic, [](auto* t) { (*t)["step_1"] = torch::ones({1}, torch::kInt64); }),
+                 "step_1: parameter 1's state is incomplete");
+  expect_refused("optimizer.pt", edited(optimizer, [](auto* t) { (*t)["exp_avg_1"] = torch::zeros({7}); }),
+                 "exp_avg_1: shape [7] of Float, expected");
+  expect_refused("optimizer.pt", edited(optimizer, [](auto* t) { (*t)["exp_avg_1"] = torch::zeros({1 << 22}); }),
+                 "exp_avg_1: shape [4194304]");
+  expect_refused("optimizer.pt", edited(optimizer, [](auto* t) { t->at("step_0").fill_(0); }),
+                 "step_0: value 0 must be in [1, 2^53]");
+  expect_refused("optimizer.pt", edited(optimizer, [](auto* t) { t->erase("exp_avg_sq_4"); }),
+                 "step_4: parameter 4's state is incomplete");
+  expect_refused("optimizer.pt", edited(optimizer, [](auto* t) { (*t)["stray"] = torch::zeros({2}); }),
+                 "stray: not a tensor of this optimiser's state");
+  expect_refused("optimizer.pt", edited(optimizer, [](auto* t) { t->at("format")[1] = 3; }),
+                 "format: value 3 parameters");
+  expect_refused("critic_optimizer.pt", edited(critic, [](auto* t) { t->at("options")[2] = 1.0; }),
+                 "options: beta2 value 1 must be in [0, 1)");
+  // The optimiser file of the previous format (LibTorch's own serialisation) is not unpickled.
+  {
+    torch::manual_seed(1);
+    PolicyNet net{NetConfig{}};
+    torch::optim::Adam adam(net->parameters());
+    std::ostringstream old;
+    torch::save(adam, old);
+    expect_refused("optimizer.pt", old.str(), "data.pkl: opcode");
+  }
+  // Control: the untouched copy resumes.
+  fs::copy(Path("run"), Path("control"), fs::copy_options::recursive);
+  TrainRequest control = first;
+  control.out_dir = Path("control");
+  control.env_steps = one.env_steps + 1;
+  control.resume = true;
+  EXPECT_EQ(Train(SmallConfig(), control).iterations, 2);
 }
 
 TEST_F(TrainingTest, ShortTrainingOnATrivialScenarioImprovesReward) {
