@@ -12,8 +12,8 @@ build_dir="${VP_FUZZ_BUILD_DIR:-build-fuzz}"
 # 10's task). Measured here on 2026-12-17 (load 4-8 from other jobs), added since: coverage in
 # the project's libraries, +12 s of build (cold, 1 job: 109 s against 97 s); the two LibTorch
 # targets' build, with a cold ccache (CCACHE_DISABLE=1, 2 jobs) 234 s, with a warm one 4 s. A
-# fresh clone builds cold here (ccache's hash_dir puts the working directory into the hash of
-# -g compiles). 6 targets x S s: 2206 - 4*30 + 12 + 234 + 6*S < 2400 needs S < 11.3; S = 10
+# fresh clone built cold then (ccache's hash_dir put the working directory into the hash of -g
+# compiles; the CCACHE_ settings below now leave it out). 6 targets x S s: 2206 - 4*30 + 12 + 234 + 6*S < 2400 needs S < 11.3; S = 10
 # gives 2392 s (39.9 min, at the limit), 2162 s warm. Longer runs by hand:
 # VP_FUZZ_SECONDS=300 bash scripts/run-fuzz.sh.
 seconds="${VP_FUZZ_SECONDS:-10}"
@@ -23,7 +23,11 @@ targets=(fuzz_point_line fuzz_vertiport_yaml fuzz_scenario_yaml fuzz_demonstrati
 [ "${VP_FUZZ_TORCH:-1}" = 1 ] && targets+=(fuzz_train_yaml fuzz_policy)
 bash scripts/install-deps.sh
 launcher=()
-command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+if command -v ccache >/dev/null; then
+  # As in scripts/build.sh: a fresh clone hits what another checkout compiled (-g1 included).
+  launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+  export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$PWD}" CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-1}"
+fi
 cmake -S . -B "$build_dir" -G Ninja "${launcher[@]}" -DCMAKE_BUILD_TYPE=Release \
   -DCMAKE_CXX_COMPILER=clang++ -DVP_FUZZ=ON -DVP_BUILD_TESTS=OFF -DVP_BUILD_BENCHMARKS=OFF >/dev/null
 cmake --build "$build_dir" --parallel "${VP_JOBS:-2}" --target "${targets[@]}"
