@@ -328,6 +328,17 @@ TrainConfig SmallConfig() {
 
 using TrainingTest = TempDir;
 
+// A request for one PPO iteration on `scenario` into `out` (seed 5): a run with one checkpoint.
+TrainRequest OneIterationRequest(const std::string& scenario, const std::string& out) {
+  TrainRequest r;
+  r.scenario = scenario;
+  r.env_steps = 1;
+  r.seed = 5;
+  r.out_dir = out;
+  r.progress = false;
+  return r;
+}
+
 std::string ReadBytesOf(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
@@ -399,12 +410,7 @@ TEST_F(TrainingTest, ResumeDuringTheCriticWarmUpGivesTheSameResult) {
 // name yet) must resume from the manifest's checkpoint; a corrupt one is refused.
 TEST_F(TrainingTest, ResumeUsesTheManifestsCheckpointAndRefusesCorruptOnes) {
   const std::string scenario = TrivialScenario(dir_);
-  TrainRequest first;
-  first.scenario = scenario;
-  first.env_steps = 1;
-  first.seed = 5;
-  first.out_dir = Path("run");
-  first.progress = false;
+  const TrainRequest first = OneIterationRequest(scenario, Path("run"));
   const TrainOutcome one = Train(SmallConfig(), first);
   ASSERT_EQ(one.iterations, 1);
   const fs::path run = Path("run");
@@ -485,12 +491,7 @@ std::string EditedArchive(const std::string& bytes,
 
 TEST_F(TrainingTest, CraftedCheckpointsWithMatchingManifestsAreRefused) {
   const std::string scenario = TrivialScenario(dir_);
-  TrainRequest first;
-  first.scenario = scenario;
-  first.env_steps = 1;
-  first.seed = 5;
-  first.out_dir = Path("run");
-  first.progress = false;
+  const TrainRequest first = OneIterationRequest(scenario, Path("run"));
   const TrainOutcome one = Train(SmallConfig(), first);
   ASSERT_EQ(one.iterations, 1);
   const fs::path checkpoint = fs::path(Path("run")) / "checkpoints" / "00000001";
