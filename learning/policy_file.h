@@ -6,6 +6,7 @@
 /// to learning/; no torch in this header.
 
 #include <cstdint>
+#include <cstring>
 #include <map>
 #include <string>
 #include <vector>
@@ -39,5 +40,13 @@ std::map<std::string, StoredTensor> ReadArchiveTensors(const std::string& where,
 bool AllFinite(const StoredTensor& t);
 /// True if any element is below zero.
 bool AnyNegative(const StoredTensor& t);
+
+/// The elements of `t` as T (the caller has checked that T is its type).
+template <typename T>
+std::vector<T> Elements(const StoredTensor& t) {
+  std::vector<T> v(t.bytes.size() / sizeof(T));
+  if (!v.empty()) std::memcpy(v.data(), t.bytes.data(), v.size() * sizeof(T));
+  return v;
+}
 
 }  // namespace vp::learning

@@ -72,13 +72,6 @@ std::int64_t ArchField(const std::string& path, const std::vector<std::int64_t>&
   return v;
 }
 
-template <typename T>
-std::vector<T> Elements(const StoredTensor& t) {
-  std::vector<T> v(t.bytes.size() / sizeof(T));
-  std::memcpy(v.data(), t.bytes.data(), v.size() * sizeof(T));
-  return v;
-}
-
 StoredType TypeOf(const torch::Tensor& t) {
   switch (t.scalar_type()) {
     case torch::kFloat32: return StoredType::kFloat32;

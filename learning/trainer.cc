@@ -336,7 +336,6 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Optimizer& opt, torch::optim::O
       const ShardPlan plan(m, s.shards);
       const std::vector<torch::Tensor>& params = s.critic_only ? critic_params : all_params;
       std::vector<PpoLoss> losses(plan.count());
-      std::vector<torch::Tensor> objectives(plan.count());
       std::vector<std::vector<torch::Tensor>> grads(plan.count());
       double shard0_forward = 0.0, shard0_backward = 0.0;
       RunShards(plan.count(), [&](int k) {
@@ -350,7 +349,7 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Optimizer& opt, torch::optim::O
                               torch::from_blob(ret.data() + b, {e - b}), net->log_std, s.clip,
                               s.value_coef, s.entropy_coef, torch::from_blob(v_old.data() + b, {e - b}),
                               s.value_clip);
-        torch::Tensor& objective = objectives[k];
+        torch::Tensor objective;
         if (plan.count() == 1) {
           objective = s.critic_only ? loss.value : loss.total;
         } else {
@@ -473,13 +472,6 @@ const char* const kCheckpointFiles[] = {"model.pt", "optimizer.pt", "critic_opti
 //   parameter i (the optimiser's order) that has state; step int64 [1], the others the
 //   parameter's shape and type.
 constexpr std::int64_t kAdamFormat = 1;
-
-template <typename T>
-std::vector<T> Elements(const StoredTensor& t) {
-  std::vector<T> v(t.bytes.size() / sizeof(T));
-  if (!v.empty()) std::memcpy(v.data(), t.bytes.data(), v.size() * sizeof(T));
-  return v;
-}
 
 const torch::optim::AdamParamState* AdamStateOf(const torch::optim::Adam& opt, const torch::Tensor& p) {
   const auto it = opt.state().find(c10::guts::to_string(p.unsafeGetTensorImpl()));
