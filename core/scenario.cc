@@ -59,6 +59,16 @@ const std::vector<Param>& Params() {
           c->reward.unit = v == "second" ? RewardUnit::kPerSecond : RewardUnit::kPerStep;
         },
         "must be step or second");
+    Param boundary_per = io::Choice<ScenarioConfig>(
+        "reward.boundary_per", {"step", "exit"},
+        "boundary penalty every step outside the airspace, or once per exit",
+        [](const ScenarioConfig& c) {
+          return nlohmann::json(c.reward.boundary_per == BoundaryPenalty::kOnExit ? "exit" : "step");
+        },
+        [](ScenarioConfig* c, const nlohmann::json& v) {
+          c->reward.boundary_per = v == "exit" ? BoundaryPenalty::kOnExit : BoundaryPenalty::kEveryStep;
+        },
+        "must be step or exit");
     return std::vector<Param>{
         io::Field("name", K::kText, "", 0, false, 0, false, &ScenarioConfig::name, "scenario name"),
         vertiport,
@@ -82,6 +92,9 @@ const std::vector<Param>& Params() {
         Real("uav.landing_probability", "1", 0.0, false, 1.0, false,
              [](ScenarioConfig* c) { return &c->landing_probability; },
              "chance that a UAV's mission is a landing", "landing_probability"),
+        NonNegative("uav.start_radius", "m", [](ScenarioConfig* c) { return &c->start_radius; },
+                    "0: the paper's missions; > 0: each UAV starts within this distance of its "
+                    "destination (training curriculum)", "start_radius"),
         Count("nce.count", 0, 1000, [](ScenarioConfig* c) { return &c->num_nces; },
               "non-cooperative entities", "num_nces"),
         Positive("nce.radius", "m", [](ScenarioConfig* c) { return &c->nce_radius; }, "NCE sphere",
@@ -99,7 +112,9 @@ const std::vector<Param>& Params() {
         Finite("reward.collision", "", [](ScenarioConfig* c) { return &c->reward.collision; },
                "on the step the UAV collides", "reward_collision"),
         Finite("reward.boundary", "", [](ScenarioConfig* c) { return &c->reward.boundary; },
-               "every step outside the airspace", "reward_boundary"),
+               "outside the airspace (every step or once per exit: boundary_per)",
+               "reward_boundary"),
+        boundary_per,
         Finite("reward.limit", "", [](ScenarioConfig* c) { return &c->reward.limit; },
                "commanded |a| > a_max or |v| > v_max", "reward_limit"),
         Finite("reward.step", "", [](ScenarioConfig* c) { return &c->reward.step; },

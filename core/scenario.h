@@ -22,15 +22,23 @@ enum class RewardUnit : std::uint8_t {
                ///< 6-UAV episode approaches the paper's Fig. 5 plateau near 500 (README)
 };
 
+/// When eq. 3's boundary penalty is paid.
+enum class BoundaryPenalty : std::uint8_t {
+  kEveryStep,  ///< every step the UAV centre is outside the airspace
+  kOnExit,     ///< once per exit, on the step the UAV leaves (the paper's Fig. 5 text: "these
+               ///< events do not end the episode, each incurs a strong negative penalty")
+};
+
 /// Reward constants of paper eq. 3, per UAV (success, collision, boundary: per event/step).
 struct RewardConfig {
   double success = 100.0;     ///< on the step the mission succeeds
   double collision = -100.0;  ///< on the step the UAV collides (its mission ends)
-  double boundary = -100.0;   ///< every step the UAV centre is outside the airspace
+  double boundary = -100.0;   ///< outside the airspace, when `boundary_per` says
   double limit = -1.0;        ///< commanded |a| > a_max or resulting |v| > v_max
   double step = -2.0;         ///< every step of an active mission
   double progress = 1.0;      ///< the distance to the destination decreased this step
   RewardUnit unit = RewardUnit::kPerStep;  ///< of limit, step and progress
+  BoundaryPenalty boundary_per = BoundaryPenalty::kEveryStep;
 };
 
 /// The vertiport edge link (issue 13): what a decentralised controller hears of the other
@@ -60,6 +68,10 @@ struct ScenarioConfig {
   double v_max = 1.0;           ///< m/s
   double a_max = 1.0;           ///< m/s^2
   double landing_probability = 0.5;  ///< chance that a UAV's mission is a landing
+  /// m; 0: the paper's missions (start at region A or at a pad); > 0: each UAV starts within
+  /// this distance of its destination, clear of the structure (a training curriculum,
+  /// TrainConfig::curriculum_radius).
+  double start_radius = 0.0;
 
   int num_nces = 4;
   double nce_radius = 0.25;     ///< m

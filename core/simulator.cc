@@ -107,6 +107,41 @@ KinematicStep IntegrateUav(const ScenarioConfig& config, const Vec3& p, const Ve
   return out;
 }
 
+namespace {
+
+// The curriculum start (scenario `uav.start_radius`): each UAV is moved to a point drawn at a
+// distance in [eps_dis, start_radius] of its destination, in a uniform direction, inside the
+// airspace and clear of the structure and of the UAVs placed before it by 0.1 m beyond the
+// collision thresholds. Drawn from the mission stream after the missions, so a radius of 0
+// leaves every paper episode's bytes as they were. A UAV with no clear point in 1000 draws
+// keeps the paper's start.
+void PlaceStartsNearDestinations(const Model& model, Rng* rng, EpisodeState* state) {
+  const ScenarioConfig& c = model.config();
+  constexpr double kMargin = 0.1;  // m beyond the collision thresholds
+  const double lo = std::min(c.eps_dis, c.start_radius);
+  for (std::size_t i = 0; i < state->uavs.size(); ++i) {
+    UavState& u = state->uavs[i];
+    for (int attempt = 0; attempt < 1000; ++attempt) {
+      Vec3 dir(rng->Normal(), rng->Normal(), rng->Normal());
+      const double n = dir.norm();
+      if (!(n > 1e-9)) continue;
+      const Vec3 p = u.mission.destination + dir * ((lo + (c.start_radius - lo) * rng->Uniform()) / n);
+      bool clear = (p.array() >= c.airspace_lo.array()).all() && (p.array() <= c.airspace_hi.array()).all() &&
+                   model.structure().PointDistance(p).signed_distance > model.structure_threshold() + kMargin;
+      for (std::size_t j = 0; clear && j < i; ++j) {
+        clear = (p - state->uavs[j].p).norm() > model.uav_uav_threshold() + kMargin;
+      }
+      if (clear) {
+        u.mission.start = p;
+        u.p = p;
+        break;
+      }
+    }
+  }
+}
+
+}  // namespace
+
 void ResetEpisode(const Model& model, std::uint64_t seed, std::int64_t episode,
                   EpisodeState* state) {
   const ScenarioConfig& c = model.config();
@@ -141,6 +176,7 @@ void ResetEpisode(const Model& model, std::uint64_t seed, std::int64_t episode,
     m.destination = m.type == MissionType::kLanding ? pad_point : region_point;
     u.p = m.start;
   }
+  if (c.start_radius > 0.0) PlaceStartsNearDestinations(model, &rng, state);
 
   // NCEs: uniform in the airspace, clear of every UAV start by the collision threshold.
   state->nce_rng.Seed(EpisodeStreamSeed(seed, episode, kNceStream));
@@ -258,7 +294,7 @@ void Step(const Model& model, const std::vector<Vec3>& actions, EpisodeState* st
     const bool outside = (u.p.array() < c.airspace_lo.array()).any() ||
                          (u.p.array() > c.airspace_hi.array()).any();
     if (outside) {
-      result->rewards[i] += rw.boundary;
+      if (rw.boundary_per == BoundaryPenalty::kEveryStep || !u.outside) result->rewards[i] += rw.boundary;
       if (!u.outside) {
         ++u.boundary_exits;
         result->events.push_back({EventType::kBoundary, i, CollisionKind::kNone, -1});

@@ -49,6 +49,7 @@ struct CurveRow {
   std::int64_t env_steps = 0, agent_steps = 0;
   double mean_episode_reward = 0.0;  ///< summed over the episode's UAVs, the scenario's reward
   double success_rate = 0.0, collision_rate = 0.0, timeout_rate = 0.0;  ///< of the rollout's missions
+  double start_radius = 0.0;  ///< m, the rollout's curriculum radius (0: the scenario's missions)
   double approx_kl = 0.0, clip_fraction = 0.0;  ///< means over the update's minibatches
   double explained_variance = 0.0;   ///< of the critic on the rollout, before the update
   double entropy = 0.0;              ///< of the Gaussian policy, nats
@@ -56,7 +57,7 @@ struct CurveRow {
   int epochs = 0;                    ///< PPO epochs run (fewer than configured: KL stop)
   double wall_time_s = 0.0;          ///< since the start of training, warm start included
 };
-constexpr int kCurveFields = 13;
+constexpr int kCurveFields = 14;
 
 NetConfig MakeNetConfig(const TrainConfig& c) {
   NetConfig n;
@@ -443,19 +444,21 @@ struct TrainerState {
   double wall_time_s = 0.0;
   RunningMoments return_moments;  // for ScaleRewardsByReturnSpread
   int dagger_rounds = 0;          // DAgger rounds flown (warm start and DaggerIterate)
+  double curriculum_radius = 0.0; // m, the next rollout's start radius (0: the scenario's missions)
   std::vector<CurveRow> curve;
 };
 
 void WriteCurve(const std::string& path, const std::vector<CurveRow>& curve) {
   std::ostringstream out;
   out << "env_steps,agent_steps,mean_episode_reward,success_rate,collision_rate,timeout_rate,"
-         "approx_kl,clip_fraction,explained_variance,entropy,learning_rate,epochs,wall_time_s\n";
+         "approx_kl,clip_fraction,explained_variance,entropy,learning_rate,epochs,start_radius,"
+         "wall_time_s\n";
   for (const CurveRow& r : curve) {
-    out << io::Format("%lld,%lld,%.3f,%.5f,%.5f,%.5f,%.6f,%.4f,%.4f,%.4f,%.3g,%d,%.2f\n",
+    out << io::Format("%lld,%lld,%.3f,%.5f,%.5f,%.5f,%.6f,%.4f,%.4f,%.4f,%.3g,%d,%.4g,%.2f\n",
                       (long long)r.env_steps, (long long)r.agent_steps, r.mean_episode_reward,
                       r.success_rate, r.collision_rate, r.timeout_rate, r.approx_kl,
                       r.clip_fraction, r.explained_variance, r.entropy, r.learning_rate, r.epochs,
-                      r.wall_time_s);
+                      r.start_radius, r.wall_time_s);
   }
   io::WriteFileAtomically(path, out.str());
 }
@@ -615,11 +618,13 @@ std::string StateJson(const core::Rng& rng, const TrainerState& st) {
   for (const CurveRow& r : st.curve) {
     curve.push_back({r.env_steps, r.agent_steps, r.mean_episode_reward, r.success_rate,
                      r.collision_rate, r.timeout_rate, r.approx_kl, r.clip_fraction,
-                     r.explained_variance, r.entropy, r.learning_rate, r.epochs, r.wall_time_s});
+                     r.explained_variance, r.entropy, r.learning_rate, r.epochs, r.start_radius,
+                     r.wall_time_s});
   }
   j["curve"] = curve;
   // Exact doubles: a resumed run scales rewards exactly as the uninterrupted one.
   j["dagger_rounds"] = st.dagger_rounds;
+  j["curriculum_radius"] = io::Format("%a", st.curriculum_radius);
   j["return_moments"] = {io::Format("%a", st.return_moments.mean), io::Format("%a", st.return_moments.var),
                          io::Format("%a", st.return_moments.count)};
   return j.dump() + "\n";
@@ -671,10 +676,15 @@ void RestoreState(const std::vector<std::pair<std::string, std::string>>& files,
                      &c.learning_rate};
       for (int k = 0; k < 9; ++k) *d[k] = r.at(2 + k).get<double>();
       c.epochs = r.at(11).get<int>();
-      c.wall_time_s = r.at(12).get<double>();
+      c.start_radius = r.at(12).get<double>();
+      c.wall_time_s = r.at(13).get<double>();
       st->curve.push_back(c);
     }
     st->dagger_rounds = j.value("dagger_rounds", 0);
+    st->curriculum_radius = std::strtod(j.at("curriculum_radius").get<std::string>().c_str(), nullptr);
+    if (!(st->curriculum_radius >= 0.0 && st->curriculum_radius <= 1e4)) {
+      throw std::runtime_error("curriculum_radius " + std::to_string(st->curriculum_radius));
+    }
     const auto& m = j.at("return_moments");
     st->return_moments.mean = std::strtod(m.at(0).get<std::string>().c_str(), nullptr);
     st->return_moments.var = std::strtod(m.at(1).get<std::string>().c_str(), nullptr);
@@ -803,6 +813,14 @@ TrainConfig LoadTrainConfig(const std::string& path) {
   r.Read("dagger_beta", &c.dagger_beta, Bound::kNonNegative);
   r.Read("critic_warmup_iterations", &c.critic_warmup_iterations, 0, 1000000);
   r.Read("freeze_normalizer", &c.freeze_normalizer);
+  r.Read("uavs_min", &c.uavs_min, 0, 1000);
+  r.Read("uavs_max", &c.uavs_max, 0, 1000);
+  r.Read("nces_min", &c.nces_min, -1, 1000);
+  r.Read("nces_max", &c.nces_max, -1, 1000);
+  r.Read("curriculum_radius", &c.curriculum_radius, Bound::kNonNegative);
+  r.Read("curriculum_growth", &c.curriculum_growth, Bound::kPositive);
+  r.Read("curriculum_success", &c.curriculum_success, Bound::kNonNegative);
+  r.Read("curriculum_full_radius", &c.curriculum_full_radius, Bound::kPositive);
   r.Finish();
   auto in_unit = [&r](const char* key, double v, bool open_top) {
     if (v < 0.0 || v > 1.0 || (open_top && v == 1.0)) {
@@ -817,6 +835,18 @@ TrainConfig LoadTrainConfig(const std::string& path) {
   // The expert's action is taken with probability beta / 2^round.
   in_unit("dagger_beta", c.dagger_beta, false);
   in_unit("lr_final_fraction", c.lr_final_fraction, false);
+  in_unit("curriculum_success", c.curriculum_success, false);
+  if (c.uavs_max > 0 && !(1 <= c.uavs_min && c.uavs_min <= c.uavs_max)) {
+    r.Fail("uavs_min", "value " + std::to_string(c.uavs_min) + " must be in [1, uavs_max " +
+                           std::to_string(c.uavs_max) + "]");
+  }
+  if (c.nces_max >= 0 && !(0 <= c.nces_min && c.nces_min <= c.nces_max)) {
+    r.Fail("nces_min", "value " + std::to_string(c.nces_min) + " must be in [0, nces_max " +
+                           std::to_string(c.nces_max) + "]");
+  }
+  if (c.curriculum_radius > 0.0 && !(c.curriculum_growth > 1.0)) {
+    r.Fail("curriculum_growth", "value " + std::to_string(c.curriculum_growth) + " must exceed 1");
+  }
   if (!(c.log_std_min < c.log_std_max) || c.log_std_min < -20.0 || c.log_std_max > 5.0) {
     r.Fail("log_std_min", "bounds [" + std::to_string(c.log_std_min) + ", " +
                               std::to_string(c.log_std_max) + "] must satisfy -20 <= min < max <= 5");
@@ -836,7 +866,9 @@ struct LocalTrainer::Impl {
         critic_opt(net->critic_parameters(),
                    torch::optim::AdamOptions(c.learning_rate).betas({c.adam_beta1, c.adam_beta2})),
         rng(core::DeriveSeed(seed, 0x7121A1)),
-        t0(Clock::now()) {}
+        t0(Clock::now()) {
+    st.curriculum_radius = c.curriculum_radius;
+  }
 
   // Fine-tuning: every parameter and buffer (input statistics included) of a trained policy.
   void CopyFrom(const std::string& path) {
@@ -927,14 +959,43 @@ struct LocalTrainer::Impl {
     return report;
   }
 
+  // The world a rollout episode flies: the scenario, with its UAV and NCE counts drawn for
+  // this episode (uavs_max, nces_max) and its starts moved near the destinations
+  // (the curriculum's start_radius).
+  core::Model RolloutWorld(const core::Model& base, std::uint64_t seed, std::int64_t episode,
+                           double start_radius) const {
+    core::ScenarioConfig c = base.config();
+    core::Rng draw(core::DeriveSeed(seed, 0xDE4517, static_cast<std::uint64_t>(episode)));
+    auto uniform_int = [&draw](int lo, int hi) {
+      return std::min(hi, lo + static_cast<int>(draw.Uniform() * (hi - lo + 1)));
+    };
+    if (config.uavs_max > 0) c.num_uavs = uniform_int(config.uavs_min, config.uavs_max);
+    if (config.nces_max >= 0) c.num_nces = uniform_int(config.nces_min, config.nces_max);
+    c.start_radius = start_radius;
+    return core::Model(std::move(c), base.structure());
+  }
+
   // One PPO iteration; false if it diverged (nothing is counted then).
   bool Iterate(std::int64_t schedule_env_steps, PpoStats* update, Rollout* r,
                std::vector<std::int64_t>* experience_bytes = nullptr) {
+    const double start_radius = st.curriculum_radius;
+    const std::int64_t first = static_cast<std::int64_t>(st.iteration) * config.episodes_per_iteration;
+    const bool drawn = config.uavs_max > 0 || config.nces_max >= 0;
     for (const TrainWorld& w : worlds) {
       const std::size_t samples = r->size(), entities = r->obs.entities.size();
-      CollectRollout(*w.model, net, w.seed,
-                     static_cast<std::int64_t>(st.iteration) * config.episodes_per_iteration,
-                     config.episodes_per_iteration, config.threads, &rng, r, &phase_times);
+      if (!drawn && start_radius == 0.0) {
+        CollectRollout(*w.model, net, w.seed, first, config.episodes_per_iteration, config.threads,
+                       &rng, r, &phase_times);
+      } else if (!drawn) {
+        CollectRollout(RolloutWorld(*w.model, w.seed, first, start_radius), net, w.seed, first,
+                       config.episodes_per_iteration, config.threads, &rng, r, &phase_times);
+      } else {
+        // Each episode its own world: its own counts, so one episode per VectorEnv.
+        for (int k = 0; k < config.episodes_per_iteration; ++k) {
+          CollectRollout(RolloutWorld(*w.model, w.seed, first + k, start_radius), net, w.seed,
+                         first + k, 1, config.threads, &rng, r, &phase_times);
+        }
+      }
       if (experience_bytes) {
         // Per sample: ego features, action (3), reward, done; plus the observed entities.
         const std::size_t n = r->size() - samples, e = r->obs.entities.size() - entities;
@@ -999,7 +1060,13 @@ struct LocalTrainer::Impl {
     row.learning_rate = lr;
     row.epochs = update->epochs_run;
     row.wall_time_s = st.wall_time_s;
+    row.start_radius = start_radius;
     st.curve.push_back(row);
+    if (start_radius > 0.0 && row.success_rate >= config.curriculum_success) {
+      st.curriculum_radius *= config.curriculum_growth;
+      // Past the full radius: the scenario's own missions for the rest of the run.
+      if (st.curriculum_radius > config.curriculum_full_radius) st.curriculum_radius = 0.0;
+    }
     return true;
   }
 
@@ -1234,11 +1301,11 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
       std::fprintf(stderr,
                    "iter %4d  env steps %9lld  agent steps/s %6.0f  episode reward %9.1f  "
                    "success %5.1f %%  collision %5.1f %%  kl %.4f clip %.2f ev %.2f epochs %d "
-                   "std %.3f\n",
+                   "std %.3f  start radius %.2f\n",
                    st.iteration, (long long)st.env_steps, st.agent_steps / std::max(1e-9, st.wall_time_s),
                    row.mean_episode_reward, 100.0 * row.success_rate, 100.0 * row.collision_rate,
                    update.approx_kl, update.clip_fraction, row.explained_variance, update.epochs_run,
-                   torch::exp(t.net->log_std).mean().item<double>());
+                   torch::exp(t.net->log_std).mean().item<double>(), row.start_radius);
     }
     if (request.progress && st.iteration % 25 == 0) PrintTimeShares(t.phase_times);
     const bool last = st.env_steps >= request.env_steps;

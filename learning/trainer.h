@@ -75,6 +75,24 @@ struct TrainConfig {
   /// policy is kept until the value function can judge it).
   int critic_warmup_iterations = 0;
 
+  /// Reverse curriculum for PPO rollouts (training only; validation and evaluation fly the
+  /// scenario's missions). While it is on, each UAV starts within the current radius of its
+  /// destination (ScenarioConfig::start_radius). The radius starts at curriculum_radius (m,
+  /// 0: off), is multiplied by curriculum_growth after every iteration whose success rate
+  /// reaches curriculum_success, and once it exceeds curriculum_full_radius the rollouts fly
+  /// the scenario's own missions for the rest of the run.
+  double curriculum_radius = 0.0;
+  double curriculum_growth = 1.25;
+  double curriculum_success = 0.5;
+  double curriculum_full_radius = 5.0;
+
+  /// Worlds drawn per PPO episode (density training): each rollout episode flies the
+  /// scenario with its UAV count drawn uniformly from [uavs_min, uavs_max] and its NCE count
+  /// from [nces_min, nces_max], from a generator of its own seeded by the world's seed and the
+  /// episode index. uavs_max 0 / nces_max -1: the scenario's count.
+  int uavs_min = 0, uavs_max = 0;
+  int nces_min = -1, nces_max = -1;
+
   /// Keep the input normalisation fixed during PPO. Set it after a warm start: the statistics
   /// of the expert's states are what the cloned actor was fitted to, and re-fitting them to a
   /// worse policy's rollouts shifts every input and degrades the actor.

@@ -1,6 +1,7 @@
-# DREAM from random initialisation: PPO-GAE alone, no demonstrations, no expert (issue 11).
-# Table I values where the paper gives them; departures are marked [2-core] or [PPO] and
-# explained in the README ("Learning from scratch").
+# DREAM from random initialisation: PPO-GAE alone, no demonstrations, no expert (issue 11),
+# with a reverse curriculum over the start distance. Table I values where the paper gives
+# them; departures are marked [2-core], [PPO] or [curriculum] and explained in the README
+# ("PPO from scratch").
 algo: dream
 pooling: mean
 sensing_range: 1.5          # m [2-core]: fewer, nearer entities per UAV (paper/SPEC default 3 m)
@@ -29,3 +30,10 @@ log_std_max: 0.5
 threads: 1
 checkpoint_every: 5
 snapshot_every: 25
+# [curriculum] Rollout missions start within 0.5 m of their destination; the radius grows
+# 1.25x after each iteration with >= 50 % success, and past 5 m the rollouts fly the
+# scenario's own missions (validation and evaluation always do).
+curriculum_radius: 0.5
+curriculum_growth: 1.25
+curriculum_success: 0.5
+curriculum_full_radius: 5.0

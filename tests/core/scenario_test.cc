@@ -107,6 +107,12 @@ TEST_F(ScenarioFileTest, LinkLossOfOne) { ExpectError("link: {loss: 1}\n", "link
 TEST_F(ScenarioFileTest, LinkLatencyAboveTheCap) {
   ExpectError("link: {latency_ms: 2e6}\n", "link.latency_ms: value '2e6' must be in \\[0, 1e6\\]");
 }
+TEST_F(ScenarioFileTest, NegativeStartRadius) {
+  ExpectError("uav: {start_radius: -1}\n", "uav.start_radius: value '-1' must be");
+}
+TEST_F(ScenarioFileTest, UnknownBoundaryReading) {
+  ExpectError("reward: {boundary_per: episode}\n", "reward.boundary_per: value 'episode' must be step or exit");
+}
 TEST_F(ScenarioFileTest, UnknownRewardUnit) {
   ExpectError("reward: {unit: minute}\n", "reward.unit: value 'minute' must be step or second");
 }

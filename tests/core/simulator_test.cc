@@ -189,6 +189,62 @@ TEST(StepTest, BoundaryViolationPenalisesEveryStepOutsideWithoutEndingTheMission
   EXPECT_TRUE(r.events.empty());
 }
 
+TEST(StepTest, BoundaryPenaltyOnExitIsPaidOncePerExit) {
+  const Model model = EditedModel([](ScenarioConfig* c) {
+    c->nce_speed = 0.0;
+    c->reward.boundary_per = BoundaryPenalty::kOnExit;
+  });
+  const ScenarioConfig& c = model.config();
+  EpisodeState s = QuietState(model);
+  s.uavs[0].p = Vec3(c.airspace_hi.x() - 0.01, 0.0, 3.0);
+  s.uavs[0].v = Vec3(0.5, 0.0, 0.0);
+  s.uavs[0].mission.destination = Vec3(0.0, 0.0, 3.0);  // moving away: no progress bonus
+  StepResult r;
+  std::vector<Vec3> zero(s.uavs.size(), Vec3::Zero());
+  Step(model, zero, &s, &r);  // leaves: penalised
+  EXPECT_DOUBLE_EQ(r.rewards[0], Dense(c, c.reward.step) + c.reward.boundary);
+  Step(model, zero, &s, &r);  // still outside: not again
+  EXPECT_DOUBLE_EQ(r.rewards[0], Dense(c, c.reward.step));
+  // Back in, then out again: a second exit, a second penalty.
+  std::vector<Vec3> back(s.uavs.size(), Vec3::Zero());
+  back[0] = Vec3(-c.a_max, 0.0, 0.0);
+  while (s.uavs[0].outside) Step(model, back, &s, &r);
+  back[0] = Vec3(c.a_max, 0.0, 0.0);
+  double paid = 0.0;
+  while (!s.uavs[0].outside) Step(model, back, &s, &r);
+  paid = r.rewards[0];
+  EXPECT_EQ(s.uavs[0].boundary_exits, 2);
+  EXPECT_LE(paid, c.reward.boundary + 1e-9);
+}
+
+TEST(MissionTest, StartRadiusPutsEveryStartNearItsDestinationAndClear) {
+  const double radius = 0.8;
+  const Model model = EditedModel([&](ScenarioConfig* c) { c->start_radius = radius; });
+  const Model paper = PaperModel();
+  const ScenarioConfig& c = model.config();
+  int moved = 0;
+  for (std::uint64_t seed = 0; seed < 200; ++seed) {
+    EpisodeState s, p;
+    ResetEpisode(model, seed, 3, &s);
+    ResetEpisode(paper, seed, 3, &p);
+    for (std::size_t i = 0; i < s.uavs.size(); ++i) {
+      const UavState& u = s.uavs[i];
+      // The same missions as the paper's episode, only the start moved.
+      EXPECT_EQ(u.mission.destination, p.uavs[i].mission.destination);
+      EXPECT_EQ(u.p, u.mission.start);
+      const double d = (u.p - u.mission.destination).norm();
+      if (u.p == p.uavs[i].p) continue;  // no clear point found: the paper's start
+      ++moved;
+      EXPECT_GE(d, c.eps_dis - 1e-12);
+      EXPECT_LE(d, radius + 1e-12);
+      EXPECT_GT(model.structure().PointDistance(u.p).signed_distance, model.structure_threshold());
+      EXPECT_TRUE((u.p.array() >= c.airspace_lo.array()).all() && (u.p.array() <= c.airspace_hi.array()).all());
+      for (std::size_t j = 0; j < i; ++j) EXPECT_GT((u.p - s.uavs[j].p).norm(), model.uav_uav_threshold());
+    }
+  }
+  EXPECT_GT(moved, 1100);  // of 1200 UAVs: a clear point is nearly always found
+}
+
 TEST(StepTest, SuccessNeedsBothDistanceAndSpeed) {
   const Model model = StillNceModel();
   const ScenarioConfig& c = model.config();

@@ -661,6 +661,20 @@ TEST(TrainConfigTest, BadValuesAreRefusedWithFieldAndValue) {
   } catch (const io::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("minibach: unknown field"), std::string::npos);
   }
+  // The curriculum and the drawn worlds: rules across keys name the first key.
+  for (const auto& [text, message] : std::vector<std::pair<std::string, std::string>>{
+           {"curriculum_radius: 0.5\ncurriculum_growth: 1\n", "curriculum_growth: value 1"},
+           {"curriculum_success: 1.5\n", "curriculum_success: value 1.5"},
+           {"uavs_min: 9\nuavs_max: 8\n", "uavs_min: value 9 must be in [1, uavs_max 8]"},
+           {"nces_min: -1\nnces_max: 16\n", "nces_min: value -1 must be in [0, nces_max 16]"}}) {
+    std::ofstream(path) << text;
+    try {
+      LoadTrainConfig(path.string());
+      ADD_FAILURE() << text;
+    } catch (const io::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+    }
+  }
   fs::remove(path);
 }
 

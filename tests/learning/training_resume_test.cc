@@ -57,6 +57,15 @@ TEST(TrainingResumeTest, ResumeAfterCloningDaggerAndPpoEqualsAnUninterruptedRun)
   config.target_kl = 0.05;
   config.lr_schedule = "linear";
   config.sensing_range = 1.5;
+  // The curriculum grows after every iteration (success >= 0) and each episode draws its
+  // counts, so the radius and the draws must carry over the resume.
+  config.curriculum_radius = 0.5;
+  config.curriculum_growth = 2.0;
+  config.curriculum_success = 0.0;
+  config.uavs_min = 1;
+  config.uavs_max = 2;
+  config.nces_min = 0;
+  config.nces_max = 2;
   core::Demonstrations demos;
   demos.obs.Clear();
   core::ObservationOptions options;
