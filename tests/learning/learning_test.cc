@@ -629,6 +629,35 @@ TEST_F(TrainingTest, ShortTrainingOnATrivialScenarioImprovesReward) {
   EXPECT_GE(improved, 2);
 }
 
+// The curriculum's radius as the curve logs it: 0.5 m, doubled after each iteration that
+// reaches the success bar (0 here: every one), then the scenario's own missions (0) once it
+// passes the full radius.
+TEST_F(TrainingTest, TheCurriculumRadiusGrowsThenGivesWayToTheScenariosMissions) {
+  TrainConfig c = SmallConfig();
+  c.curriculum_radius = 0.5;
+  c.curriculum_growth = 2.0;
+  c.curriculum_success = 0.0;
+  c.curriculum_full_radius = 1.5;
+  TrainRequest r = OneIterationRequest(TrivialScenario(dir_), Path("curriculum"));
+  r.env_steps = 4 * 8 * 40;  // an iteration flies 8 episodes of 40 steps at most: >= 4 iterations
+  ASSERT_GE(Train(c, r).iterations, 4);
+  std::ifstream in(Path("curriculum") + "/learning_curve.csv");
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> columns;
+  for (std::stringstream ss(line); std::getline(ss, line, ',');) columns.push_back(line);
+  const auto at = std::find(columns.begin(), columns.end(), "start_radius") - columns.begin();
+  ASSERT_LT(at, static_cast<long>(columns.size()));
+  std::vector<double> radius;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    for (std::stringstream ss(line); std::getline(ss, line, ',');) cells.push_back(line);
+    radius.push_back(std::stod(cells[at]));
+  }
+  ASSERT_GE(radius.size(), 4u);
+  EXPECT_EQ(std::vector<double>(radius.begin(), radius.begin() + 4), (std::vector<double>{0.5, 1.0, 0.0, 0.0}));
+}
+
 TEST_F(TrainingTest, BehaviourCloningFitsTheDemonstrations) {
   // Demonstrations of a known linear rule a = -0.5 * (ego[0..2]) clipped; BC must fit it.
   core::Demonstrations d;

@@ -1,0 +1,18 @@
+# The learned policies of issue 11 head to head (README, "PPO that learns"): the shipped
+# cloning + DAgger + PPO policies, the density fine-tune and the from-scratch PPO policies, on
+# the paper scenario and on the grid of the paper's Fig. 7 (UAVs 4-8 at 4 NCEs; NCEs 0-16 at 6
+# UAVs), 100 episodes of seed 1 in every cell, no safety layer. Paths are relative to this file.
+scenario: ../scenarios/paper.yaml
+episodes: 100
+sweep_episodes: 100
+seed: 1
+controllers:
+  - {controller: "dream:../policies/dream.pt"}
+  - {controller: "dream:../policies/dream_density.pt"}
+  - {controller: "nno:../policies/nno.pt"}
+  - {controller: "dream:../policies/dream_scratch.pt"}
+  - {controller: "nno:../policies/nno_scratch.pt"}
+  - {controller: potential}
+sweeps:
+  uav.count: [4, 5, 6, 7, 8]
+  nce.count: [0, 2, 4, 8, 16]
