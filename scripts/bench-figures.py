@@ -40,11 +40,13 @@ def fail(what):
 
 
 def label(row):
-    """'dream:../policies/dream.pt' + safety -> 'dream + ipopt,...' (file arguments dropped)."""
+    """'dream:../policies/dream.pt' + safety -> 'dream + ipopt,...' (the file's stem kept only
+    when it is not the family's name: 'dream:../policies/dream_scratch.pt' -> 'dream (dream_scratch)')."""
     name = row["controller"]
     family, _, arg = name.partition(":")
     if arg and ("/" in arg or arg.endswith(".pt")):
-        name = family
+        stem = os.path.splitext(os.path.basename(arg))[0]
+        name = family if stem == family else f"{family} ({stem})"
     return name if row["safety"] == "none" else f"{name} + {row['safety']}"
 
 

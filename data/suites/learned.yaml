@@ -12,6 +12,9 @@ controllers:
   - {controller: "nno:../policies/nno.pt"}
   - {controller: "dream:../policies/dream_scratch.pt"}
   - {controller: "nno:../policies/nno_scratch.pt"}
+  # The same recipes with a 2e6-step budget (data/policies/probes/), base cell only.
+  - {controller: "dream:../policies/probes/dream_scratch_curriculum_2M.pt", sweeps: false}
+  - {controller: "nno:../policies/probes/nno_scratch_2M.pt", sweeps: false}
   - {controller: potential}
 sweeps:
   uav.count: [4, 5, 6, 7, 8]

@@ -1,8 +1,8 @@
 # PPO fine-tuning of the shipped DREAM policy for density (issue 11, section 5;
 # `--init data/policies/dream.pt`): every rollout episode draws its world, 4-8 UAVs and 0-16
 # NCEs, so the DeepSet sees the set sizes of the paper's Fig. 7. Otherwise
-# data/train/dream_finetune.yaml, with a learning rate 1e-4 instead of 3e-5 (new worlds; 5e-5 over 300 000 steps moved
-# nothing measurable on validation).
+# data/train/dream_finetune.yaml, with a learning rate 5e-5 instead of 3e-5 (new worlds). 1e-4 over 1 000 000 steps
+# (probes/dream_density_lr1e-4.*) did worse on validation.
 algo: dream
 pooling: mean
 sensing_range: 1.5
@@ -12,7 +12,7 @@ log_std_max: -1.0
 episodes_per_iteration: 16  # 96 missions per rollout: less noisy advantages near 97 % success
 epochs: 4
 minibatch: 512              # [2-core] Table I: 64
-learning_rate: 0.0001       # [PPO] 3x below the from-scratch rate
+learning_rate: 0.00005      # [PPO] 6x below the from-scratch rate
 lr_schedule: linear
 lr_final_fraction: 0.1
 gamma: 0.99
