@@ -658,6 +658,20 @@ TEST_F(TrainingTest, TheCurriculumRadiusGrowsThenGivesWayToTheScenariosMissions)
   EXPECT_EQ(std::vector<double>(radius.begin(), radius.begin() + 4), (std::vector<double>{0.5, 1.0, 0.0, 0.0}));
 }
 
+TEST_F(TrainingTest, DrawnWorldsTheVertiportCannotHoldAreRefusedBeforeTraining) {
+  TrainConfig c = SmallConfig();
+  c.uavs_min = 4;
+  c.uavs_max = 9;  // the vertiport has 8 pads
+  try {
+    Train(c, OneIterationRequest(TrivialScenario(dir_), Path("too_many")));
+    ADD_FAILURE() << "9 UAVs accepted";
+  } catch (const io::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("uavs_max/nces_max: scenario 'trivial': uav.count: value 9"),
+              std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(Path("too_many") + "/learning_curve.csv"));
+}
+
 TEST_F(TrainingTest, BehaviourCloningFitsTheDemonstrations) {
   // Demonstrations of a known linear rule a = -0.5 * (ego[0..2]) clipped; BC must fit it.
   core::Demonstrations d;
