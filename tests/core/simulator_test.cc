@@ -168,13 +168,20 @@ TEST(StepTest, CollidedUavLeavesTheEpisodeOthersContinue) {
   EXPECT_EQ(r.rewards[0], 0.0);
 }
 
+// UAV 0 0.01 m inside the +x face, flying out at 0.5 m/s, away from its destination (no
+// progress bonus).
+EpisodeState AboutToLeaveThroughPlusX(const Model& model) {
+  EpisodeState s = QuietState(model);
+  s.uavs[0].p = Vec3(model.config().airspace_hi.x() - 0.01, 0.0, 3.0);
+  s.uavs[0].v = Vec3(0.5, 0.0, 0.0);
+  s.uavs[0].mission.destination = Vec3(0.0, 0.0, 3.0);
+  return s;
+}
+
 TEST(StepTest, BoundaryViolationPenalisesEveryStepOutsideWithoutEndingTheMission) {
   const Model model = StillNceModel();
   const ScenarioConfig& c = model.config();
-  EpisodeState s = QuietState(model);
-  s.uavs[0].p = Vec3(c.airspace_hi.x() - 0.01, 0.0, 3.0);
-  s.uavs[0].v = Vec3(0.5, 0.0, 0.0);
-  s.uavs[0].mission.destination = Vec3(0.0, 0.0, 3.0);  // moving away: no progress bonus
+  EpisodeState s = AboutToLeaveThroughPlusX(model);
   StepResult r;
   std::vector<Vec3> zero(s.uavs.size(), Vec3::Zero());
   Step(model, zero, &s, &r);
@@ -195,10 +202,7 @@ TEST(StepTest, BoundaryPenaltyOnExitIsPaidOncePerExit) {
     c->reward.boundary_per = BoundaryPenalty::kOnExit;
   });
   const ScenarioConfig& c = model.config();
-  EpisodeState s = QuietState(model);
-  s.uavs[0].p = Vec3(c.airspace_hi.x() - 0.01, 0.0, 3.0);
-  s.uavs[0].v = Vec3(0.5, 0.0, 0.0);
-  s.uavs[0].mission.destination = Vec3(0.0, 0.0, 3.0);  // moving away: no progress bonus
+  EpisodeState s = AboutToLeaveThroughPlusX(model);
   StepResult r;
   std::vector<Vec3> zero(s.uavs.size(), Vec3::Zero());
   Step(model, zero, &s, &r);  // leaves: penalised
@@ -210,11 +214,9 @@ TEST(StepTest, BoundaryPenaltyOnExitIsPaidOncePerExit) {
   back[0] = Vec3(-c.a_max, 0.0, 0.0);
   while (s.uavs[0].outside) Step(model, back, &s, &r);
   back[0] = Vec3(c.a_max, 0.0, 0.0);
-  double paid = 0.0;
   while (!s.uavs[0].outside) Step(model, back, &s, &r);
-  paid = r.rewards[0];
   EXPECT_EQ(s.uavs[0].boundary_exits, 2);
-  EXPECT_LE(paid, c.reward.boundary + 1e-9);
+  EXPECT_LE(r.rewards[0], c.reward.boundary + 1e-9);  // the dense terms are <= 0 moving away
 }
 
 TEST(MissionTest, StartRadiusPutsEveryStartNearItsDestinationAndClear) {
