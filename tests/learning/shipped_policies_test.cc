@@ -12,26 +12,40 @@
 namespace vp::learning {
 namespace {
 
-class ShippedPolicyTest : public ::testing::TestWithParam<const char*> {};
-
-TEST_P(ShippedPolicyTest, FliesFiveEpisodesAtAFloorOf80PercentSuccess) {
+// Successes of the 30 missions of 5 paper episodes (seed 1); no non-finite action.
+int SuccessesInFiveEpisodes(const std::string& spec) {
   const core::Model model = core::Model::Load("data/scenarios/paper.yaml");
-  auto controller = MakeLearnedController(GetParam());
-  ASSERT_TRUE(controller);
+  auto controller = MakeLearnedController(spec);
+  EXPECT_TRUE(controller);
+  if (!controller) return 0;
   core::RunOptions options;
   options.episodes = 5;
   options.seed = 1;
   const core::RunResult r = core::RunEpisodes(model, controller.get(), options);
-  ASSERT_EQ(r.missions.size(), 30u);
+  EXPECT_EQ(r.missions.size(), 30u);
+  EXPECT_EQ(r.non_finite_actions, 0);
   int successes = 0;
   for (const core::MissionRecord& m : r.missions) successes += m.outcome == core::UavStatus::kSuccess;
-  EXPECT_GE(successes, 24) << GetParam();
-  EXPECT_EQ(r.non_finite_actions, 0);
+  return successes;
+}
+
+class ShippedPolicyTest : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ShippedPolicyTest, FliesFiveEpisodesAtAFloorOf80PercentSuccess) {
+  EXPECT_GE(SuccessesInFiveEpisodes(GetParam()), 24) << GetParam();
 }
 
 INSTANTIATE_TEST_SUITE_P(Policies, ShippedPolicyTest,
                          ::testing::Values("dream:data/policies/dream.pt", "nno:data/policies/nno.pt",
-                                           "dream:data/policies/dream_finetuned.pt"));
+                                           "dream:data/policies/dream_finetuned.pt",
+                                           "dream:data/policies/dream_density.pt"));
+
+// The from-scratch policies score 60.0 % (DREAM) and 44.7 % (NNO) on 100 episodes (README);
+// their floors are set well below: 40 % and 25 % of these 30 missions.
+TEST(ShippedScratchPolicyTest, FlyFiveEpisodesAboveTheirFloors) {
+  EXPECT_GE(SuccessesInFiveEpisodes("dream:data/policies/dream_scratch.pt"), 12);
+  EXPECT_GE(SuccessesInFiveEpisodes("nno:data/policies/nno_scratch.pt"), 8);
+}
 
 }  // namespace
 }  // namespace vp::learning
