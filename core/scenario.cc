@@ -234,15 +234,11 @@ Model::Model(ScenarioConfig config, geometry::VertiportStructure structure)
     throw io::ConfigError(where + ": uav.count: value " + std::to_string(config_.num_uavs) +
                           " exceeds the " + std::to_string(points) + " points of region A");
   }
-  auto inside = [&](const Vec3& p) {
-    return (p.array() >= config_.airspace_lo.array()).all() &&
-           (p.array() <= config_.airspace_hi.array()).all();
-  };
   for (const Vec3& p : structure_.region_points()) {
-    if (!inside(p)) throw io::ConfigError(where + ": region A point lies outside the airspace");
+    if (!config_.InAirspace(p)) throw io::ConfigError(where + ": region A point lies outside the airspace");
   }
   for (const auto& pad : structure_.pads()) {
-    if (!inside(pad.landing_point)) {
+    if (!config_.InAirspace(pad.landing_point)) {
       throw io::ConfigError(where + ": a landing point lies outside the airspace");
     }
   }

@@ -90,6 +90,11 @@ struct ScenarioConfig {
   RewardConfig reward;
   LinkConfig link;
 
+  /// Whether a UAV centre at p is inside the airspace box (faces included).
+  bool InAirspace(const Vec3& p) const {
+    return (p.array() >= airspace_lo.array()).all() && (p.array() <= airspace_hi.array()).all();
+  }
+
   /// Throws io::ConfigError("<field>: value <v> <rule>") for the first field outside its
   /// bounds, or "airspace: <rule>" for a lo/hi pair that is not a box within 1e4 m.
   void Validate() const;

@@ -125,8 +125,8 @@ void PlaceStartsNearDestinations(const Model& model, Rng* rng, EpisodeState* sta
       Vec3 dir(rng->Normal(), rng->Normal(), rng->Normal());
       const double n = dir.norm();
       if (!(n > 1e-9)) continue;
-      const Vec3 p = u.mission.destination + dir * ((lo + (c.start_radius - lo) * rng->Uniform()) / n);
-      bool clear = (p.array() >= c.airspace_lo.array()).all() && (p.array() <= c.airspace_hi.array()).all() &&
+      const Vec3 p = u.mission.destination + dir * (rng->Uniform(lo, c.start_radius) / n);
+      bool clear = c.InAirspace(p) &&
                    model.structure().PointDistance(p).signed_distance > model.structure_threshold() + kMargin;
       for (std::size_t j = 0; clear && j < i; ++j) {
         clear = (p - state->uavs[j].p).norm() > model.uav_uav_threshold() + kMargin;

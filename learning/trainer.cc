@@ -961,7 +961,7 @@ struct LocalTrainer::Impl {
 
   // The world a rollout episode flies: the scenario, with its UAV and NCE counts drawn for
   // this episode (uavs_max, nces_max) and its starts moved near the destinations
-  // (the curriculum's start_radius).
+  // (the curriculum's start_radius); with neither, a copy of the scenario's own.
   core::Model RolloutWorld(const core::Model& base, std::uint64_t seed, std::int64_t episode,
                            double start_radius) const {
     core::ScenarioConfig c = base.config();
@@ -983,10 +983,7 @@ struct LocalTrainer::Impl {
     const bool drawn = config.uavs_max > 0 || config.nces_max >= 0;
     for (const TrainWorld& w : worlds) {
       const std::size_t samples = r->size(), entities = r->obs.entities.size();
-      if (!drawn && start_radius == 0.0) {
-        CollectRollout(*w.model, net, w.seed, first, config.episodes_per_iteration, config.threads,
-                       &rng, r, &phase_times);
-      } else if (!drawn) {
+      if (!drawn) {
         CollectRollout(RolloutWorld(*w.model, w.seed, first, start_radius), net, w.seed, first,
                        config.episodes_per_iteration, config.threads, &rng, r, &phase_times);
       } else {

@@ -58,8 +58,7 @@ int SpaceTimeChecker::RampOrigin(const Vec3& p, int step, const DynamicObstacles
 }
 
 bool SpaceTimeChecker::InAirspace(const Vec3& p) const {
-  const core::ScenarioConfig& c = model_->config();
-  return (p.array() >= c.airspace_lo.array()).all() && (p.array() <= c.airspace_hi.array()).all();
+  return model_->config().InAirspace(p);
 }
 
 bool SpaceTimeChecker::StructureValid(const Vec3& p, double margin) const {
