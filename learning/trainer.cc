@@ -799,6 +799,8 @@ TrainConfig LoadTrainConfig(const std::string& path) {
     r.Fail("lr_schedule", "value '" + c.lr_schedule + "' must be constant or linear");
   }
   r.Read("lr_final_fraction", &c.lr_final_fraction, Bound::kNonNegative);
+  r.Read("entropy_final_fraction", &c.entropy_final_fraction, Bound::kNonNegative);
+  r.Read("schedule_steps", &c.schedule_steps, [](long long v) { return v >= 0; }, "must be >= 0");
   r.Read("log_std_min", &c.log_std_min);
   r.Read("log_std_max", &c.log_std_max);
   r.Read("threads", &c.threads, 1, 256);
@@ -835,6 +837,7 @@ TrainConfig LoadTrainConfig(const std::string& path) {
   // The expert's action is taken with probability beta / 2^round.
   in_unit("dagger_beta", c.dagger_beta, false);
   in_unit("lr_final_fraction", c.lr_final_fraction, false);
+  in_unit("entropy_final_fraction", c.entropy_final_fraction, false);
   in_unit("curriculum_success", c.curriculum_success, false);
   if (c.uavs_max > 0 && !(1 <= c.uavs_min && c.uavs_min <= c.uavs_max)) {
     r.Fail("uavs_min", "value " + std::to_string(c.uavs_min) + " must be in [1, uavs_max " +
@@ -961,7 +964,7 @@ struct LocalTrainer::Impl {
 
   // The world a rollout episode flies: the scenario, with its UAV and NCE counts drawn for
   // this episode (uavs_max, nces_max) and its starts moved near the destinations
-  // (the curriculum's start_radius); with neither, a copy of the scenario's own.
+  // (the curriculum's start_radius, while it runs); with neither, a copy of the scenario's own.
   core::Model RolloutWorld(const core::Model& base, std::uint64_t seed, std::int64_t episode,
                            double start_radius) const {
     core::ScenarioConfig c = base.config();
@@ -971,7 +974,7 @@ struct LocalTrainer::Impl {
     };
     if (config.uavs_max > 0) c.num_uavs = uniform_int(config.uavs_min, config.uavs_max);
     if (config.nces_max >= 0) c.num_nces = uniform_int(config.nces_min, config.nces_max);
-    c.start_radius = start_radius;
+    if (start_radius > 0.0) c.start_radius = start_radius;  // 0: the scenario's own starts
     return core::Model(std::move(c), base.structure());
   }
 
@@ -1013,12 +1016,13 @@ struct LocalTrainer::Impl {
     const double explained_variance = ExplainedVariance(r->value, r->returns);
 
     // Learning rate: constant, or linear from learning_rate down to lr_final_fraction of it
-    // over the --steps budget (CleanRL's anneal_lr, SB3's linear schedule).
+    // over the schedule's horizon (CleanRL's anneal_lr, SB3's linear schedule); the entropy
+    // bonus likewise down to entropy_final_fraction.
+    const std::int64_t horizon = config.schedule_steps > 0 ? config.schedule_steps : schedule_env_steps;
+    const double done = horizon > 0 ? std::min(1.0, double(st.env_steps) / double(horizon)) : 0.0;
     double lr = config.learning_rate;
-    if (config.lr_schedule == "linear") {
-      const double done = std::min(1.0, double(st.env_steps) / double(schedule_env_steps));
-      lr *= 1.0 - done * (1.0 - config.lr_final_fraction);
-    }
+    if (config.lr_schedule == "linear") lr *= 1.0 - done * (1.0 - config.lr_final_fraction);
+    const double entropy_coef = config.entropy_coef * (1.0 - done * (1.0 - config.entropy_final_fraction));
     for (auto* o : {&opt, &critic_opt}) {
       for (auto& group : o->param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
     }
@@ -1027,7 +1031,7 @@ struct LocalTrainer::Impl {
     ppo.minibatch = config.minibatch;
     ppo.clip = config.clip;
     ppo.value_coef = config.value_coef;
-    ppo.entropy_coef = config.entropy_coef;
+    ppo.entropy_coef = entropy_coef;
     ppo.value_clip = config.value_clip;
     ppo.max_grad_norm = config.max_grad_norm;
     ppo.target_kl = config.target_kl;
@@ -1120,9 +1124,13 @@ IterationReport LocalTrainer::DaggerIterate() {
 }
 
 IterationReport LocalTrainer::Iterate() {
-  if (impl_->config.lr_schedule != "constant") {
+  if (impl_->config.entropy_final_fraction != 1.0 && impl_->config.schedule_steps == 0) {
+    throw io::ConfigError("entropy_final_fraction: value " + std::to_string(impl_->config.entropy_final_fraction) +
+                          " needs a step budget (schedule_steps); a stepped trainer has none");
+  }
+  if (impl_->config.lr_schedule != "constant" && impl_->config.schedule_steps == 0) {
     throw io::ConfigError("lr_schedule: value '" + impl_->config.lr_schedule +
-                          "' needs a step budget; a stepped trainer supports constant only");
+                          "' needs a step budget (schedule_steps); a stepped trainer has none");
   }
   SetComputeThreads(1);  // config.threads are shards of one thread each (data_parallel.h)
   IterationReport report;

@@ -48,6 +48,12 @@ struct TrainConfig {
   double target_kl = 0.0;
   std::string lr_schedule = "constant";  ///< constant | linear (to lr_final_fraction at --steps)
   double lr_final_fraction = 0.0;
+  /// The entropy bonus, linear from entropy_coef down to this fraction of it over the same
+  /// horizon as the learning rate (1: constant, the paper's Table I).
+  double entropy_final_fraction = 1.0;
+  /// Env steps over which the linear schedules run (0: the --steps budget), so a longer run
+  /// can keep a shorter run's schedule and only add steps at the final values.
+  long long schedule_steps = 0;
   double log_std_min = -5.0, log_std_max = 1.0;  ///< bounds of the state-independent log std
   /// Cores to train on: rollout forwards and minibatch gradients are split into this many
   /// shards of one thread each (learning/data_parallel.h); results depend on it, not on timing.

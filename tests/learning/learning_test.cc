@@ -709,7 +709,9 @@ TEST(TrainConfigTest, BadValuesAreRefusedWithFieldAndValue) {
            {"curriculum_radius: 0.5\ncurriculum_growth: 1\n", "curriculum_growth: value 1"},
            {"curriculum_success: 1.5\n", "curriculum_success: value 1.5"},
            {"uavs_min: 9\nuavs_max: 8\n", "uavs_min: value 9 must be in [1, uavs_max 8]"},
-           {"nces_min: -1\nnces_max: 16\n", "nces_min: value -1 must be in [0, nces_max 16]"}}) {
+           {"nces_min: -1\nnces_max: 16\n", "nces_min: value -1 must be in [0, nces_max 16]"},
+           {"entropy_final_fraction: 2\n", "entropy_final_fraction: value 2"},
+           {"schedule_steps: -5\n", "schedule_steps: value '-5' must be >= 0"}}) {
     std::ofstream(path) << text;
     try {
       LoadTrainConfig(path.string());

@@ -27,6 +27,8 @@ value_clip: 0.2
 target_kl: 0.02
 lr_schedule: linear
 lr_final_fraction: 0.1
+entropy_final_fraction: 0.5
+schedule_steps: 2000000
 log_std_min: -20
 log_std_max: 5
 threads: 2
