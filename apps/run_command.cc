@@ -161,6 +161,7 @@ int Run(const RunArgs& args) {
                {"placement", core::ToString(controller->placement())}};
   core::WriteSummaryJson(summary, run, &j);
   core::WriteStructureBreakdown(model, accumulator, &j["structure_collisions_by_component"]);
+  core::WritePadBreakdown(model, accumulator, &j["missions_by_pad"]);
   nlohmann::json stats = nlohmann::json::object();
   controller->WriteStats(&stats);
   if (stats.contains("safety_stats")) {

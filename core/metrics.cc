@@ -70,6 +70,7 @@ void SummaryAccumulator::AddMission(const MissionRecord& m) {
   s.min_clearance_m = std::min(s.min_clearance_m, m.min_clearance_m);
   ++s.uav_missions;
   s.boundary_violations += m.boundary_exits;
+  ++missions_by_pad_[{m.type, m.pad, m.outcome}];
   switch (m.outcome) {
     case UavStatus::kSuccess:
       ++s.successes;
@@ -165,6 +166,27 @@ void WriteStructureBreakdown(const Model& model, const RunResult& run, nlohmann:
   SummaryAccumulator acc;
   for (const MissionRecord& m : run.missions) acc.AddMission(m);
   WriteStructureBreakdown(model, acc, out);
+}
+
+void WritePadBreakdown(const Model& model, const SummaryAccumulator& summary, nlohmann::json* out) {
+  *out = nlohmann::json::object();
+  for (const auto& [key, k] : summary.missions_by_pad()) {
+    const auto& [type, pad, outcome] = key;
+    const geometry::VertiportStructure& structure = model.structure();
+    const std::string name = pad >= 0 ? structure.components()[structure.pads()[pad].component].name : "none";
+    nlohmann::json& cell = (*out)[std::string(ToString(type)) + ":" + name];
+    if (cell.is_null()) cell = {{"success", 0}, {"collision", 0}, {"timeout", 0}};
+    const char* column = outcome == UavStatus::kSuccess    ? "success"
+                         : outcome == UavStatus::kCollided ? "collision"
+                                                           : "timeout";
+    cell[column] = cell[column].get<std::int64_t>() + k;
+  }
+}
+
+void WritePadBreakdown(const Model& model, const RunResult& run, nlohmann::json* out) {
+  SummaryAccumulator acc;
+  for (const MissionRecord& m : run.missions) acc.AddMission(m);
+  WritePadBreakdown(model, acc, out);
 }
 
 std::string FormatSummaryTable(const RunSummary& s, const RunResult& run,

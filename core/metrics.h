@@ -7,6 +7,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include <map>
+#include <tuple>
 #include <string>
 
 namespace vp::core {
@@ -50,11 +51,15 @@ class SummaryAccumulator {
   RunSummary Summary() const;
   /// Structure collisions per component index.
   const std::map<int, std::int64_t>& structure_collisions() const { return structure_collisions_; }
+  /// Missions per (type, pad index, outcome): which pads a controller fails at.
+  using PadKey = std::tuple<MissionType, int, UavStatus>;
+  const std::map<PadKey, std::int64_t>& missions_by_pad() const { return missions_by_pad_; }
 
  private:
   RunSummary counts_;
   std::map<double, std::int64_t> arrivals_, episode_rewards_;
   std::map<int, std::int64_t> structure_collisions_;
+  std::map<PadKey, std::int64_t> missions_by_pad_;
 };
 
 /// The summary.json object with the keys of SPEC section 7 (and more).
@@ -68,5 +73,11 @@ std::string FormatSummaryTable(const RunSummary& summary, const RunResult& run,
 void WriteStructureBreakdown(const Model& model, const RunResult& run, nlohmann::json* out);
 void WriteStructureBreakdown(const Model& model, const SummaryAccumulator& summary,
                              nlohmann::json* out);
+
+/// Outcomes per mission type and pad: "landing:pad_upper_px" -> {success, collision, timeout}.
+/// The upper and lower pads ask for different approaches (SPEC section 2), so a rate over all
+/// missions can hide a pad a controller never reaches.
+void WritePadBreakdown(const Model& model, const RunResult& run, nlohmann::json* out);
+void WritePadBreakdown(const Model& model, const SummaryAccumulator& summary, nlohmann::json* out);
 
 }  // namespace vp::core

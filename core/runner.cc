@@ -19,6 +19,7 @@ void AppendMissionRecords(const Model& model, const EpisodeState& state,
     r.outcome = u.status;
     r.collision = u.collision;
     r.partner = u.partner;
+    r.pad = u.mission.pad;
     r.arrival_time_s = u.status == UavStatus::kSuccess ? u.end_step * model.config().dt : -1.0;
     r.boundary_exits = u.boundary_exits;
     r.min_clearance_m = u.min_clearance;

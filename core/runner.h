@@ -20,6 +20,7 @@ struct MissionRecord {
   UavStatus outcome = UavStatus::kTimeout;
   CollisionKind collision = CollisionKind::kNone;
   int partner = -1;            ///< UAV id, NCE id or component index
+  int pad = -1;                ///< the mission's pad (Mission::pad): its end pad or start pad
   double arrival_time_s = -1;  ///< successful missions only, else -1
   int boundary_exits = 0;
   double min_clearance_m = 0;  ///< min surface distance to anything over the mission

@@ -579,6 +579,7 @@ class RunAccumulator {
     nlohmann::json j;
     core::WriteSummaryJson(core::Summarise(run_), run_, &j);
     if (model_) core::WriteStructureBreakdown(*model_, run_, &j["structure_collisions_by_component"]);
+    if (model_) core::WritePadBreakdown(*model_, run_, &j["missions_by_pad"]);
     return j.dump();
   }
   py::list Missions() const {

@@ -309,6 +309,7 @@ void WriteCellsJson(const Suite& suite, const std::vector<Cell>& cells, const st
                                {"loss", v.config.link.loss}}}};
     core::WriteSummaryJson(core::Summarise(cell.run), cell.run, &e);
     core::WriteStructureBreakdown(model, cell.run, &e["structure_collisions_by_component"]);
+    core::WritePadBreakdown(model, cell.run, &e["missions_by_pad"]);
     if (cell.has_safety) {
       e["safety_counts"] = {{"uav_steps", cell.safety.uav_steps},
                             {"modified_actions", cell.safety.modified_actions},

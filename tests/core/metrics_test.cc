@@ -105,6 +105,38 @@ TEST(MetricsTest, StreamedSummaryEqualsTheSummaryOfTheKeptRecords) {
   WriteStructureBreakdown(model, acc, &cb);
   EXPECT_EQ(ca.dump(), cb.dump());
   EXPECT_GT(acc.Summary().uav_structure, 0);  // the breakdown compared is not empty
+  nlohmann::json pa, pb;
+  WritePadBreakdown(model, run, &pa);
+  WritePadBreakdown(model, acc, &pb);
+  EXPECT_EQ(pa.dump(), pb.dump());
+}
+
+// Every mission is counted once, under its type and pad, and the cells add up to the totals.
+TEST(MetricsTest, PadBreakdownCountsEveryMissionUnderItsTypeAndPad) {
+  const Model model = testing::PaperModel();
+  planners::StraightController straight;
+  RunOptions o;
+  o.episodes = 20;
+  o.seed = 4;
+  const RunResult run = RunEpisodes(model, &straight, o);
+  nlohmann::json j;
+  WritePadBreakdown(model, run, &j);
+  std::int64_t success = 0, collision = 0, timeout = 0;
+  for (const auto& [key, cell] : j.items()) {
+    EXPECT_TRUE(key.rfind("landing:pad_", 0) == 0 || key.rfind("takeoff:pad_", 0) == 0) << key;
+    success += cell["success"].get<std::int64_t>();
+    collision += cell["collision"].get<std::int64_t>();
+    timeout += cell["timeout"].get<std::int64_t>();
+  }
+  const RunSummary s = Summarise(run);
+  EXPECT_EQ(success, s.successes);
+  EXPECT_EQ(collision, s.collisions);
+  EXPECT_EQ(timeout, s.timeouts);
+  EXPECT_EQ(success + collision + timeout, static_cast<std::int64_t>(run.missions.size()));
+  // One mission checked by hand: its cell is named after its own type and pad.
+  const MissionRecord& m = run.missions.front();
+  const auto& pad = model.structure().components()[model.structure().pads()[m.pad].component].name;
+  EXPECT_TRUE(j.contains(std::string(ToString(m.type)) + ":" + pad));
 }
 
 TEST(MetricsTest, RatesAreFractionsOfMissionsAndSumToOne) {
