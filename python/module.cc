@@ -78,6 +78,7 @@ py::dict ConfigDict(const core::Model& model) {
   d["v_max"] = c.v_max;
   d["a_max"] = c.a_max;
   d["landing_probability"] = c.landing_probability;
+  d["start_radius"] = c.start_radius;
   d["num_nces"] = c.num_nces;
   d["nce_radius"] = c.nce_radius;
   d["nce_speed"] = c.nce_speed;
@@ -91,6 +92,10 @@ py::dict ConfigDict(const core::Model& model) {
   d["reward_limit"] = c.reward.limit;
   d["reward_step"] = c.reward.step;
   d["reward_progress"] = c.reward.progress;
+  // The two choices as the YAML spells them (the scenario table's echo).
+  const nlohmann::json echo = core::ScenarioParamsJson(c);
+  d["reward_unit"] = echo["reward"]["unit"].get<std::string>();
+  d["reward_boundary_per"] = echo["reward"]["boundary_per"].get<std::string>();
   d["link_latency_ms"] = c.link.latency_ms;
   d["link_jitter_ms"] = c.link.jitter_ms;
   d["link_loss"] = c.link.loss;

@@ -66,6 +66,11 @@ def test_api_with_overrides_and_small_horizon():
     assert env.possible_agents == ["uav_0", "uav_1", "uav_2"]
     api_check(env, resets=3)
     assert env.config["num_nces"] == 8 and env.config["nce_speed"] == 0.3
+    assert env.config["reward_unit"] == "second" and env.config["reward_boundary_per"] == "step"
+    assert env.config["start_radius"] == 0.0
+    near = vertiport.ParallelEnv(PAPER, seed=4, start_radius=0.5)
+    assert near.config["start_radius"] == 0.5
+    near.close()
 
 
 def test_truncation_at_horizon():
