@@ -70,6 +70,15 @@ TEST(MetricsTest, DescribeFromValueCountsEqualsDescribeOfTheListBitForBit) {
   EXPECT_EQ(Describe(std::map<double, std::int64_t>{}).count, 0);
 }
 
+// `episodes` episodes of the straight-line controller from `seed`, every record kept.
+RunResult StraightEpisodes(const Model& model, int episodes, std::uint64_t seed) {
+  planners::StraightController straight;
+  RunOptions o;
+  o.episodes = episodes;
+  o.seed = seed;
+  return RunEpisodes(model, &straight, o);
+}
+
 TEST(MetricsTest, StreamedSummaryEqualsTheSummaryOfTheKeptRecords) {
   const Model model = testing::PaperModel();
   planners::StraightController straight;
@@ -114,11 +123,7 @@ TEST(MetricsTest, StreamedSummaryEqualsTheSummaryOfTheKeptRecords) {
 // Every mission is counted once, under its type and pad, and the cells add up to the totals.
 TEST(MetricsTest, PadBreakdownCountsEveryMissionUnderItsTypeAndPad) {
   const Model model = testing::PaperModel();
-  planners::StraightController straight;
-  RunOptions o;
-  o.episodes = 20;
-  o.seed = 4;
-  const RunResult run = RunEpisodes(model, &straight, o);
+  const RunResult run = StraightEpisodes(model, 20, 4);
   nlohmann::json j;
   WritePadBreakdown(model, run, &j);
   std::int64_t success = 0, collision = 0, timeout = 0;
@@ -141,11 +146,7 @@ TEST(MetricsTest, PadBreakdownCountsEveryMissionUnderItsTypeAndPad) {
 
 TEST(MetricsTest, RatesAreFractionsOfMissionsAndSumToOne) {
   const Model model = testing::PaperModel();
-  planners::StraightController straight;
-  RunOptions o;
-  o.episodes = 10;
-  o.seed = 3;
-  const RunResult run = RunEpisodes(model, &straight, o);
+  const RunResult run = StraightEpisodes(model, 10, 3);
   ASSERT_EQ(run.missions.size(), 60u);
   const RunSummary s = Summarise(run);
   nlohmann::json j;
