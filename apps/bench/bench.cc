@@ -86,7 +86,7 @@ nlohmann::json UnitToJson(std::size_t index, const core::RunResult& run, bool ha
   nlohmann::json m = nlohmann::json::array();
   for (const core::MissionRecord& r : run.missions) {
     m.push_back({r.episode, r.uav, int(r.type), int(r.outcome), int(r.collision), r.partner,
-                 r.arrival_time_s, r.boundary_exits, r.min_clearance_m, r.reward});
+                 r.arrival_time_s, r.boundary_exits, r.min_clearance_m, r.reward, r.pad});
   }
   return {{"unit", index},
           {"missions", std::move(m)},
@@ -110,6 +110,7 @@ void AppendUnit(const nlohmann::json& j, Cell* cell) {
     m.boundary_exits = r[7].get<int>();
     m.min_clearance_m = r[8].get<double>();
     m.reward = r[9].get<double>();
+    m.pad = r[10].get<int>();
     run.missions.push_back(m);
   }
   for (const auto& x : j.at("episode_rewards")) run.episode_rewards.push_back(x.get<double>());

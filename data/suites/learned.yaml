@@ -12,7 +12,12 @@ controllers:
   - {controller: "nno:../policies/nno.pt"}
   - {controller: "dream:../policies/dream_scratch.pt"}
   - {controller: "nno:../policies/nno_scratch.pt"}
-  # The same recipes with a 2e6-step budget (data/policies/probes/), base cell only.
+  # Probes (data/policies/probes/), base cell only: the same recipes with a 5e6-step budget,
+  # and the earlier recipes (Table I's entropy 0.01, learning rate 3e-4) at 5e6 and 2e6 steps.
+  - {controller: "dream:../policies/probes/dream_scratch_fast_5M.pt", sweeps: false}
+  - {controller: "nno:../policies/probes/nno_scratch_fast_5M.pt", sweeps: false}
+  - {controller: "dream:../policies/probes/dream_scratch_table1_5M.pt", sweeps: false}
+  - {controller: "nno:../policies/probes/nno_scratch_table1_5M.pt", sweeps: false}
   - {controller: "dream:../policies/probes/dream_scratch_curriculum_2M.pt", sweeps: false}
   - {controller: "nno:../policies/probes/nno_scratch_2M.pt", sweeps: false}
   - {controller: potential}

@@ -5,11 +5,11 @@
 algo: nno
 nno_k: 5                    # nearest entities kept (SPEC [choice])
 sensing_range: 1.5          # m [2-core]: fewer, nearer entities per UAV (paper/SPEC default 3 m)
-init_log_std: -0.5          # std 0.61 m/s^2
-episodes_per_iteration: 8
+init_log_std: -1.0          # [PPO] std 0.37 m/s^2 (a_max is 1): the success bonus, not noise, drives learning
+episodes_per_iteration: 16  # [PPO] 96 missions per rollout
 epochs: 4
 minibatch: 512              # [2-core] Table I: 64 (larger GEMMs, fewer steps per rollout)
-learning_rate: 0.0003
+learning_rate: 0.001        # [PPO] Table I gives none; the earlier recipe had 3e-4 (CleanRL)
 lr_schedule: linear
 lr_final_fraction: 0.1
 adam_beta1: 0.9
@@ -17,7 +17,7 @@ adam_beta2: 0.999
 gamma: 0.99
 gae_lambda: 0.95
 clip: 0.2
-entropy_coef: 0.01
+entropy_coef: 0.0           # [PPO] Table I: 0.01, which drove the std to its 1.65 bound
 value_coef: 0.5
 max_grad_norm: 0.5
 reward_scale: 1.0

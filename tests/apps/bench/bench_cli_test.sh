@@ -113,6 +113,18 @@ mkdir -p "$work/taken" && touch "$work/taken/file"
 grep -q 'bench: .*cells, .*episodes/s' "$work/erra" || fail "no progress line on stderr: $(cat "$work/erra")"
 cmp -s <(strip "$work/a") <(strip "$work/b") || fail "two runs differ (cells)"
 cmp -s "$work/a/paired.csv" "$work/b/paired.csv" || fail "two runs differ (paired.csv)"
+# A cell holds what `run` reports for the same episodes: counts and outcomes per pad (these
+# travel between ranks in the unit records).
+"$bin" run --scenario "$root/data/scenarios/paper.yaml" --controller potential --episodes 12 --seed 3 \
+  --out "$work/run_potential" >/dev/null 2>&1 || fail "run potential"
+/usr/bin/python3 - "$work/a/cells.json" "$work/run_potential/summary.json" <<'PY' || fail "the potential base cell differs from run's summary.json"
+import json, sys
+cells = json.load(open(sys.argv[1]))["cells"]
+summary = json.load(open(sys.argv[2]))
+cell = next(c for c in cells if c["axis"] == "base" and c["controller"] == "potential" and c["safety"] == "none")
+by_pad = summary["missions_by_pad"]
+sys.exit(not (cell["counts"] == summary["counts"] and cell["missions_by_pad"] == by_pad and "none" not in str(by_pad)))
+PY
 # 3 base cells + 2 controllers x 7 variants, and a header.
 [ "$(wc -l <"$work/a/cells.csv")" -eq 18 ] || fail "cells.csv has $(wc -l <"$work/a/cells.csv") lines, want 18"
 # A controller with its own sweep_episodes is paired with the others on the episodes both flew.
