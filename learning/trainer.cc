@@ -823,6 +823,7 @@ TrainConfig LoadTrainConfig(const std::string& path) {
   r.Read("curriculum_growth", &c.curriculum_growth, Bound::kPositive);
   r.Read("curriculum_success", &c.curriculum_success, Bound::kNonNegative);
   r.Read("curriculum_full_radius", &c.curriculum_full_radius, Bound::kPositive);
+  r.Read("curriculum_keep", &c.curriculum_keep, Bound::kNonNegative);
   r.Finish();
   auto in_unit = [&r](const char* key, double v, bool open_top) {
     if (v < 0.0 || v > 1.0 || (open_top && v == 1.0)) {
@@ -839,6 +840,7 @@ TrainConfig LoadTrainConfig(const std::string& path) {
   in_unit("lr_final_fraction", c.lr_final_fraction, false);
   in_unit("entropy_final_fraction", c.entropy_final_fraction, false);
   in_unit("curriculum_success", c.curriculum_success, false);
+  in_unit("curriculum_keep", c.curriculum_keep, false);
   if (c.uavs_max > 0 && !(1 <= c.uavs_min && c.uavs_min <= c.uavs_max)) {
     r.Fail("uavs_min", "value " + std::to_string(c.uavs_min) + " must be in [1, uavs_max " +
                            std::to_string(c.uavs_max) + "]");
@@ -984,15 +986,26 @@ struct LocalTrainer::Impl {
     const double start_radius = st.curriculum_radius;
     const std::int64_t first = static_cast<std::int64_t>(st.iteration) * config.episodes_per_iteration;
     const bool drawn = config.uavs_max > 0 || config.nces_max >= 0;
+    // Flying the scenario's missions (after the curriculum, or without one), the first `near`
+    // episodes still start near their destinations.
+    const int near = start_radius == 0.0 ? static_cast<int>(std::lround(config.curriculum_keep *
+                                                                         config.episodes_per_iteration))
+                                         : 0;
+    auto episode_radius = [&](int k) { return k < near ? config.curriculum_full_radius : start_radius; };
     for (const TrainWorld& w : worlds) {
       const std::size_t samples = r->size(), entities = r->obs.entities.size();
       if (!drawn) {
-        CollectRollout(RolloutWorld(*w.model, w.seed, first, start_radius), net, w.seed, first,
-                       config.episodes_per_iteration, config.threads, &rng, r, &phase_times);
+        // One VectorEnv per start distribution (at most two).
+        for (int k = 0; k < config.episodes_per_iteration;) {
+          const int count = k < near ? near : config.episodes_per_iteration - k;
+          CollectRollout(RolloutWorld(*w.model, w.seed, first + k, episode_radius(k)), net, w.seed,
+                         first + k, count, config.threads, &rng, r, &phase_times);
+          k += count;
+        }
       } else {
         // Each episode its own world: its own counts, so one episode per VectorEnv.
         for (int k = 0; k < config.episodes_per_iteration; ++k) {
-          CollectRollout(RolloutWorld(*w.model, w.seed, first + k, start_radius), net, w.seed,
+          CollectRollout(RolloutWorld(*w.model, w.seed, first + k, episode_radius(k)), net, w.seed,
                          first + k, 1, config.threads, &rng, r, &phase_times);
         }
       }

@@ -91,6 +91,11 @@ struct TrainConfig {
   double curriculum_growth = 1.25;
   double curriculum_success = 0.5;
   double curriculum_full_radius = 5.0;
+  /// Whenever the rollouts fly the scenario's missions (after the curriculum, or without
+  /// one), this fraction of each iteration's episodes still starts within
+  /// curriculum_full_radius of the destinations, so the final approaches the curriculum
+  /// taught keep being practised.
+  double curriculum_keep = 0.0;
 
   /// Worlds drawn per PPO episode (density training): each rollout episode flies the
   /// scenario with its UAV count drawn uniformly from [uavs_min, uavs_max] and its NCE count

@@ -658,6 +658,33 @@ TEST_F(TrainingTest, TheCurriculumRadiusGrowsThenGivesWayToTheScenariosMissions)
   EXPECT_EQ(std::vector<double>(radius.begin(), radius.begin() + 4), (std::vector<double>{0.5, 1.0, 0.0, 0.0}));
 }
 
+// curriculum_keep changes the rollouts only once the curriculum is over: with every episode
+// kept near its destination the curve equals the run without it up to the last curriculum
+// iteration, then its episodes (shorter or longer, never the same) depart from it.
+TEST_F(TrainingTest, CurriculumKeepActsOnlyAfterTheCurriculum) {
+  TrainConfig c = SmallConfig();
+  c.curriculum_radius = 0.5;
+  c.curriculum_growth = 2.0;
+  c.curriculum_success = 0.0;
+  c.curriculum_full_radius = 1.5;
+  auto env_steps = [&](double keep, const std::string& name) {
+    c.curriculum_keep = keep;
+    TrainRequest r = OneIterationRequest(TrivialScenario(dir_), Path(name));
+    r.env_steps = 6 * 8 * 40;
+    Train(c, r);
+    std::ifstream in(Path(name) + "/learning_curve.csv");
+    std::string line;
+    std::getline(in, line);
+    std::vector<long> steps;
+    while (std::getline(in, line)) steps.push_back(std::stol(line.substr(0, line.find(','))));
+    return steps;
+  };
+  const std::vector<long> off = env_steps(0.0, "keep_off"), on = env_steps(1.0, "keep_on");
+  ASSERT_GE(std::min(off.size(), on.size()), 4u);
+  EXPECT_EQ(std::vector<long>(off.begin(), off.begin() + 2), std::vector<long>(on.begin(), on.begin() + 2));
+  EXPECT_NE(std::vector<long>(off.begin(), off.begin() + 4), std::vector<long>(on.begin(), on.begin() + 4));
+}
+
 TEST_F(TrainingTest, DrawnWorldsTheVertiportCannotHoldAreRefusedBeforeTraining) {
   TrainConfig c = SmallConfig();
   c.uavs_min = 4;
