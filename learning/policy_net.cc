@@ -139,10 +139,68 @@ PolicyNetImpl::PolicyNetImpl(const NetConfig& config) : config_(config) {
                                          std::int64_t(core::kEntityFeatures)}));
   register_buffer("arch_real", torch::tensor({config_.sensing_range, config_.init_log_std},
                                              torch::kFloat64));
+  // Only in files of canonical-frame nets, so files written before it load unchanged.
+  if (config_.canonical_frame) register_buffer("canonical_frame", torch::ones({1}, torch::kInt64));
+}
+
+namespace {
+
+// Rotates the (x, y) components at `column` of every row of x (N x F) by quadrant[row] x 90
+// degrees counter-clockwise (times `sign`): exact, a permutation with sign changes.
+torch::Tensor RotateColumns(const torch::Tensor& x, const torch::Tensor& quadrant, int sign,
+                            std::initializer_list<int> columns) {
+  const torch::Tensor c = torch::tensor({1.0f, 0.0f, -1.0f, 0.0f}).index_select(0, quadrant).unsqueeze(1);
+  const torch::Tensor s = (torch::tensor({0.0f, 1.0f, 0.0f, -1.0f}) * float(sign)).index_select(0, quadrant).unsqueeze(1);
+  std::vector<torch::Tensor> parts;
+  int next = 0;
+  for (int col : columns) {
+    if (col > next) parts.push_back(x.slice(1, next, col));
+    const torch::Tensor px = x.slice(1, col, col + 1), py = x.slice(1, col + 1, col + 2);
+    parts.push_back(c * px - s * py);
+    parts.push_back(s * px + c * py);
+    next = col + 2;
+  }
+  if (next < x.size(1)) parts.push_back(x.slice(1, next, x.size(1)));
+  return torch::cat(parts, 1);
+}
+
+}  // namespace
+
+std::pair<ObsBatch, torch::Tensor> PolicyNetImpl::ToCanonical(const ObsBatch& batch) const {
+  namespace ef = core::entity_feature;
+  // The destination is ego[0..2] + ego[3..5]. Its quadrant q: azimuth in [-45, 45) + q x 90
+  // degrees, with a tolerance (1e-3 rad) so that destinations on a diagonal (region A's
+  // corner points) stay in one quadrant for the whole flight despite rounding.
+  const torch::Tensor dx = batch.ego.select(1, 0) + batch.ego.select(1, 3);
+  const torch::Tensor dy = batch.ego.select(1, 1) + batch.ego.select(1, 4);
+  const torch::Tensor phi = torch::atan2(dy, dx);
+  const torch::Tensor quadrant =
+      torch::remainder(torch::floor((phi + (M_PI / 4 + 1e-3)) / (M_PI / 2)), 4.0).to(torch::kInt64);
+  ObsBatch out = batch;
+  out.ego = RotateColumns(batch.ego, quadrant, -1, {0, 3, 6});
+  if (batch.entities.size(0) > 0) {
+    const torch::Tensor q = quadrant.index_select(0, batch.entity_agent);
+    torch::Tensor e = RotateColumns(batch.entities, q, -1,
+                                    {ef::kRelativePosition, ef::kRelativeVelocity, ef::kAxis});
+    // A cylinder's axis has no sign: the rotated frame's x-axis bar would otherwise show as
+    // -x in two quadrants. Sign chosen so the first nonzero component is positive.
+    const torch::Tensor axis = e.slice(1, ef::kAxis, ef::kAxis + 3);
+    const torch::Tensor ax = axis.select(1, 0), ay = axis.select(1, 1), az = axis.select(1, 2);
+    const torch::Tensor flip = (ax < 0) | ((ax == 0) & (ay < 0)) | ((ax == 0) & (ay == 0) & (az < 0));
+    const torch::Tensor sign = 1.0 - 2.0 * flip.to(torch::kFloat32).unsqueeze(1);
+    out.entities = torch::cat({e.slice(1, 0, ef::kAxis), axis * sign, e.slice(1, ef::kAxis + 3, e.size(1))}, 1);
+  }
+  return {out, quadrant};
 }
 
 void PolicyNetImpl::UpdateNormalizer(const ObsBatch& batch) {
   torch::NoGradGuard no_grad;
+  if (config_.canonical_frame) {
+    const ObsBatch canonical = ToCanonical(batch).first;
+    Merge(ego_mean_, ego_var_, ego_count_, canonical.ego);
+    Merge(ent_mean_, ent_var_, ent_count_, canonical.entities);
+    return;
+  }
   Merge(ego_mean_, ego_var_, ego_count_, batch.ego);
   Merge(ent_mean_, ent_var_, ent_count_, batch.entities);
 }
@@ -204,6 +262,12 @@ torch::Tensor PolicyNetImpl::Features(const ObsBatch& batch) {
 }
 
 std::pair<torch::Tensor, torch::Tensor> PolicyNetImpl::Forward(const ObsBatch& batch) {
+  if (config_.canonical_frame) {
+    const auto [canonical, quadrant] = ToCanonical(batch);
+    const torch::Tensor x = Features(canonical);
+    // The action back in the world frame; the value is a scalar.
+    return {RotateColumns(actor_->forward(x), quadrant, +1, {0}), critic_->forward(x).squeeze(1)};
+  }
   const torch::Tensor x = Features(batch);
   return {actor_->forward(x), critic_->forward(x).squeeze(1)};
 }
@@ -279,6 +343,14 @@ NetConfig ReadArchitecture(const std::string& path, const std::map<std::string, 
   }
   if (!std::isfinite(c.init_log_std)) {
     throw io::ConfigError(path + ": architecture.init_log_std: value must be finite");
+  }
+  if (const auto it = file.find("canonical_frame"); it != file.end()) {
+    const StoredTensor& t = it->second;
+    if (t.sizes != std::vector<std::int64_t>{1} || t.type != StoredType::kInt64 ||
+        Elements<std::int64_t>(t)[0] != 1) {
+      throw io::ConfigError(path + ": canonical_frame: expected the int64 value 1");
+    }
+    c.canonical_frame = true;
   }
   if (expected && *expected != c.encoder) {
     throw io::ConfigError(path + ": is a " + ToString(c.encoder) + " policy, not a " +
@@ -367,6 +439,7 @@ void LoadPolicyState(const std::string& where, const std::string& bytes, PolicyN
     same("nno_k", got.nno_k, want.nno_k);
   }
   same("sensing_range", got.sensing_range, want.sensing_range);
+  same("canonical_frame", got.canonical_frame, want.canonical_frame);
   CopyTensors(where, file, net);
 }
 

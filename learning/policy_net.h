@@ -33,6 +33,12 @@ struct NetConfig {
   int nno_k = 5;              ///< NNO: entities kept
   double sensing_range = 3.0; ///< m, observation range the policy was trained with
   double init_log_std = -0.5; ///< initial log standard deviation of the Gaussian policy
+  /// Observe and act in the destination's quadrant frame: every vector is rotated about the
+  /// vertical by the multiple of 90 degrees that brings the destination into the sector
+  /// [-45, 45) degrees of +x, and the action is rotated back. On a vertiport with 4-fold
+  /// symmetry (the paper's) the four pads of a layer become one task; the information is the
+  /// same (the rotation is read off the ego features).
+  bool canonical_frame = false;
 };
 
 /// A batch of agents' observations as tensors (normalisation happens inside the net).
@@ -68,6 +74,9 @@ class PolicyNetImpl : public torch::nn::Module {
   torch::Tensor NormEgo(const torch::Tensor& ego) const;
   torch::Tensor NormEntities(const torch::Tensor& entities) const;
   torch::Tensor Features(const ObsBatch& batch);  // head input
+  /// The batch in the destination's quadrant frame, and each agent's quadrant (B, int64: the
+  /// world frame is the canonical one rotated by quadrant x 90 degrees).
+  std::pair<ObsBatch, torch::Tensor> ToCanonical(const ObsBatch& batch) const;
 
   NetConfig config_;
   torch::nn::Sequential phi_{nullptr}, actor_{nullptr}, critic_{nullptr};

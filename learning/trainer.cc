@@ -69,6 +69,7 @@ NetConfig MakeNetConfig(const TrainConfig& c) {
   n.hidden2 = c.hidden2;
   n.embedding = c.embedding;
   n.init_log_std = c.init_log_std;
+  n.canonical_frame = c.canonical_frame;
   return n;
 }
 
@@ -776,6 +777,7 @@ TrainConfig LoadTrainConfig(const std::string& path) {
   r.Read("hidden2", &c.hidden2, 1, 4096);
   r.Read("embedding", &c.embedding, 1, 1024);
   r.Read("init_log_std", &c.init_log_std);
+  r.Read("canonical_frame", &c.canonical_frame);
   r.Read("episodes_per_iteration", &c.episodes_per_iteration, 1, 100000);
   r.Read("epochs", &c.epochs, 1, 1000);
   r.Read("minibatch", &c.minibatch, 1, 1 << 20);
@@ -882,9 +884,10 @@ struct LocalTrainer::Impl {
     const NetConfig& a = init->config();
     const NetConfig& b = net->config();
     if (a.hidden1 != b.hidden1 || a.hidden2 != b.hidden2 || a.embedding != b.embedding ||
-        a.nno_k != b.nno_k || a.pooling != b.pooling || a.sensing_range != b.sensing_range) {
+        a.nno_k != b.nno_k || a.pooling != b.pooling || a.sensing_range != b.sensing_range ||
+        a.canonical_frame != b.canonical_frame) {
       throw io::ConfigError(path + ": architecture: differs from the training config "
-                            "(hidden sizes, embedding, nno_k, pooling or sensing_range)");
+                            "(hidden sizes, embedding, nno_k, pooling, sensing_range or canonical_frame)");
     }
     torch::NoGradGuard no_grad;
     auto src = init->named_parameters();

@@ -22,6 +22,8 @@ struct TrainConfig {
   double sensing_range = 3.0;        ///< m, observation range used in training and stored
   int hidden1 = 128, hidden2 = 256, embedding = 10;
   double init_log_std = -0.5;
+  /// Observe and act in the destination's quadrant frame (NetConfig::canonical_frame).
+  bool canonical_frame = false;
 
   int episodes_per_iteration = 8;    ///< rollout = this many complete episodes
   int epochs = 4;                    ///< PPO epochs per rollout

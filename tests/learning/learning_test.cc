@@ -139,6 +139,59 @@ TEST(NnoTest, KeepsTheKNearestInOrderAndZeroPads) {
   EXPECT_LT((mean_all[1] - mean_alone[0]).abs().max().item<double>(), 1e-6);
 }
 
+
+// The observation turned a quarter about the vertical: every (x, y) -> (-y, x).
+core::Observation QuarterTurned(const core::Observation& in) {
+  namespace ef = core::entity_feature;
+  core::Observation out = in;
+  auto turn = [](float* v) { const float x = v[0]; v[0] = -v[1]; v[1] = x; };
+  for (int a = 0; a < out.num_agents; ++a) {
+    for (int col : {0, 3, 6}) turn(out.ego.data() + a * core::kEgoFeatures + col);
+  }
+  for (std::size_t e = 0; e * core::kEntityFeatures < out.entities.size(); ++e) {
+    for (int col : {ef::kRelativePosition, ef::kRelativeVelocity, ef::kAxis}) {
+      turn(out.entities.data() + e * core::kEntityFeatures + col);
+    }
+  }
+  return out;
+}
+
+// A canonical-frame net is equivariant under quarter turns: the world turned by 90 degrees
+// gives the same value and the action turned by 90 degrees (exactly, the turns being
+// permutations with sign changes), whatever the normaliser has seen. Cylinder axes along x,
+// y and z (the structure's) check that a turned bar reads as the same bar.
+TEST(CanonicalFrameTest, TheActionTurnsWithTheWorld) {
+  namespace ef = core::entity_feature;
+  for (EncoderKind kind : {EncoderKind::kDeepSet, EncoderKind::kNno}) {
+    for (bool canonical : {true, false}) {
+      torch::manual_seed(6);
+      NetConfig c;
+      c.encoder = kind;
+      c.canonical_frame = canonical;
+      PolicyNet net(c);
+      torch::NoGradGuard no_grad;
+      core::Observation obs = RandomObservation({6, 0, 3, 9, 1}, 8);
+      for (std::size_t e = 0; e * core::kEntityFeatures < obs.entities.size(); ++e) {
+        float* axis = obs.entities.data() + e * core::kEntityFeatures + ef::kAxis;
+        std::fill(axis, axis + 3, 0.0f);
+        axis[e % 3] = 1.0f;
+      }
+      net->UpdateNormalizer(MakeBatch(obs));
+      const core::Observation turned = QuarterTurned(obs);
+      const auto [mean, value] = net->Forward(MakeBatch(obs));
+      const auto [mean_t, value_t] = net->Forward(MakeBatch(turned));
+      const torch::Tensor expected = torch::stack({-mean.select(1, 1), mean.select(1, 0), mean.select(1, 2)}, 1);
+      const double action_gap = (mean_t - expected).abs().max().item<double>();
+      const double value_gap = (value_t - value).abs().max().item<double>();
+      if (canonical) {
+        EXPECT_LT(action_gap, 1e-6) << ToString(kind);
+        EXPECT_LT(value_gap, 1e-6) << ToString(kind);
+      } else {
+        EXPECT_GT(action_gap, 1e-4) << ToString(kind) << ": a world-frame net should not be equivariant";
+      }
+    }
+  }
+}
 TEST(GaeTest, MatchesAHandComputedExample) {
   // One agent, three steps, terminal at the last; gamma 0.9, lambda 0.5.
   const std::vector<float> r = {1.0f, 0.0f, 2.0f}, v = {0.5f, 1.0f, 1.5f};
@@ -198,17 +251,22 @@ class TempDir : public ::testing::Test {
 using PolicyFileTest = TempDir;
 
 TEST_F(PolicyFileTest, SaveLoadRoundTripGivesIdenticalActions) {
-  torch::manual_seed(6);
-  PolicyNet net{NetConfig{}};
-  const core::Observation obs = RandomObservation({4, 9, 0}, 7);
-  net->UpdateNormalizer(MakeBatch(obs));
-  SavePolicy(net, Path("p.pt"));
-  const EncoderKind kind = EncoderKind::kDeepSet;
-  PolicyNet loaded = LoadPolicy(Path("p.pt"), &kind);
-  torch::NoGradGuard no_grad;
-  const auto a = net->Forward(MakeBatch(obs)).first;
-  const auto b = loaded->Forward(MakeBatch(obs)).first;
-  EXPECT_TRUE(torch::equal(a, b));
+  for (bool canonical : {false, true}) {
+    torch::manual_seed(6);
+    NetConfig c;
+    c.canonical_frame = canonical;
+    PolicyNet net{c};
+    const core::Observation obs = RandomObservation({4, 9, 0}, 7);
+    net->UpdateNormalizer(MakeBatch(obs));
+    SavePolicy(net, Path("p.pt"));
+    const EncoderKind kind = EncoderKind::kDeepSet;
+    PolicyNet loaded = LoadPolicy(Path("p.pt"), &kind);
+    EXPECT_EQ(loaded->config().canonical_frame, canonical);
+    torch::NoGradGuard no_grad;
+    const auto a = net->Forward(MakeBatch(obs)).first;
+    const auto b = loaded->Forward(MakeBatch(obs)).first;
+    EXPECT_TRUE(torch::equal(a, b));
+  }
 }
 
 TEST_F(PolicyFileTest, WrongKindMissingAndGarbageFilesAreRefused) {
