@@ -44,3 +44,4 @@ dagger_beta: 1.0
 critic_warmup_iterations: 0
 freeze_normalizer: false
 curriculum_keep: 0.25
+canonical_frame: true
