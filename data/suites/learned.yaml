@@ -12,8 +12,17 @@ controllers:
   - {controller: "nno:../policies/nno.pt"}
   - {controller: "dream:../policies/dream_scratch.pt"}
   - {controller: "nno:../policies/nno_scratch.pt"}
-  # Probes (data/policies/probes/), base cell only: the same recipes with a 5e6-step budget,
-  # and the earlier recipes (Table I's entropy 0.01, learning rate 3e-4) at 5e6 and 2e6 steps.
+  # Probes (data/policies/probes/), base cell only: the shipped recipes with the other
+  # training seed; in the world frame (canonical_frame off) at 4e6 and at 2e6 steps (shipped
+  # before); the same recipes with a 5e6-step budget and the learning rate annealed over all
+  # of it; and the earlier recipes (Table I's entropy 0.01, learning rate 3e-4) at 5e6 and 2e6.
+  - {controller: "dream:../policies/probes/dream_scratch_seed1.pt", sweeps: false}
+  - {controller: "nno:../policies/probes/nno_scratch_seed1.pt", sweeps: false}
+  - {controller: "dream:../policies/probes/dream_scratch_world.pt", sweeps: false}
+  - {controller: "dream:../policies/probes/dream_scratch_world_seed11.pt", sweeps: false}
+  - {controller: "nno:../policies/probes/nno_scratch_world.pt", sweeps: false}
+  - {controller: "dream:../policies/probes/dream_scratch_world_2M.pt", sweeps: false}
+  - {controller: "nno:../policies/probes/nno_scratch_world_2M.pt", sweeps: false}
   - {controller: "dream:../policies/probes/dream_scratch_fast_5M.pt", sweeps: false}
   - {controller: "nno:../policies/probes/nno_scratch_fast_5M.pt", sweeps: false}
   - {controller: "dream:../policies/probes/dream_scratch_table1_5M.pt", sweeps: false}

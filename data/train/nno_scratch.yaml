@@ -1,10 +1,11 @@
 # NNO from random initialisation: PPO-GAE alone, no demonstrations, no expert (issue 11),
 # with a reverse curriculum over the start distance. Table I values where the paper gives
-# them; departures are marked [2-core], [PPO] or [curriculum] and explained in the README
+# them; departures are marked [2-core], [PPO], [curriculum] or [symmetry] and explained in the README
 # ("PPO from scratch").
 algo: nno
 nno_k: 5                    # nearest entities kept (SPEC [choice])
 sensing_range: 1.5          # m [2-core]: fewer, nearer entities per UAV (paper/SPEC default 3 m)
+canonical_frame: true       # [symmetry] observe and act in the destination's quadrant frame (README)
 init_log_std: -1.0          # [PPO] std 0.37 m/s^2 (a_max is 1): the success bonus, not noise, drives learning
 episodes_per_iteration: 16  # [PPO] 96 missions per rollout
 epochs: 4
@@ -12,6 +13,7 @@ minibatch: 512              # [2-core] Table I: 64 (larger GEMMs, fewer steps pe
 learning_rate: 0.001        # [PPO] Table I gives none; the earlier recipe had 3e-4 (CleanRL)
 lr_schedule: linear
 lr_final_fraction: 0.1
+schedule_steps: 2000000      # [PPO] annealed over the first 2e6 env steps, then held at 1e-4 (the run is 4e6)
 adam_beta1: 0.9
 adam_beta2: 0.999
 gamma: 0.99

@@ -40,13 +40,13 @@ INSTANTIATE_TEST_SUITE_P(Policies, ShippedPolicyTest,
                                            "dream:data/policies/dream_finetuned.pt",
                                            "dream:data/policies/dream_density.pt"));
 
-// The from-scratch policies (README "PPO from scratch"): DREAM scores 75.5 % on 100 episodes
-// and 26 of these 30 missions, so its floor is 18. NNO, trained the same way with the same
-// budget, has not finished its curriculum and lands nothing (0 of 30): it must load and fly
-// the 30 missions without a non-finite action, with no floor on success.
+// The from-scratch policies (README "PPO from scratch"): DREAM scores 87.7 % on 100 episodes
+// and 28 of these 30 missions, so its floor is 22. NNO, trained the same way with the same
+// budget, scores 17.8 % and 8 of these 30: its floor is 3 (the NNO shipped before, 1.3 %,
+// scores 0 here).
 TEST(ShippedScratchPolicyTest, FlyFiveEpisodesAboveTheirFloors) {
-  EXPECT_GE(SuccessesInFiveEpisodes("dream:data/policies/dream_scratch.pt"), 18);
-  SuccessesInFiveEpisodes("nno:data/policies/nno_scratch.pt");  // its checks only, no floor
+  EXPECT_GE(SuccessesInFiveEpisodes("dream:data/policies/dream_scratch.pt"), 22);
+  EXPECT_GE(SuccessesInFiveEpisodes("nno:data/policies/nno_scratch.pt"), 3);
 }
 
 }  // namespace
