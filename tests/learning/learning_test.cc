@@ -687,15 +687,22 @@ TEST_F(TrainingTest, ShortTrainingOnATrivialScenarioImprovesReward) {
   EXPECT_GE(improved, 2);
 }
 
-// The curriculum's radius as the curve logs it: 0.5 m, doubled after each iteration that
-// reaches the success bar (0 here: every one), then the scenario's own missions (0) once it
-// passes the full radius.
-TEST_F(TrainingTest, TheCurriculumRadiusGrowsThenGivesWayToTheScenariosMissions) {
+// A curriculum that starts at 0.5 m, doubles after every iteration (a success bar of 0) and
+// ends past 1.5 m: 0.5, 1.0, then the scenario's missions.
+TrainConfig QuickCurriculumConfig() {
   TrainConfig c = SmallConfig();
   c.curriculum_radius = 0.5;
   c.curriculum_growth = 2.0;
   c.curriculum_success = 0.0;
   c.curriculum_full_radius = 1.5;
+  return c;
+}
+
+// The curriculum's radius as the curve logs it: 0.5 m, doubled after each iteration that
+// reaches the success bar (0 here: every one), then the scenario's own missions (0) once it
+// passes the full radius.
+TEST_F(TrainingTest, TheCurriculumRadiusGrowsThenGivesWayToTheScenariosMissions) {
+  TrainConfig c = QuickCurriculumConfig();
   TrainRequest r = OneIterationRequest(TrivialScenario(dir_), Path("curriculum"));
   r.env_steps = 4 * 8 * 40;  // an iteration flies 8 episodes of 40 steps at most: >= 4 iterations
   ASSERT_GE(Train(c, r).iterations, 4);
@@ -720,11 +727,7 @@ TEST_F(TrainingTest, TheCurriculumRadiusGrowsThenGivesWayToTheScenariosMissions)
 // kept near its destination the curve equals the run without it up to the last curriculum
 // iteration, then its episodes (shorter or longer, never the same) depart from it.
 TEST_F(TrainingTest, CurriculumKeepActsOnlyAfterTheCurriculum) {
-  TrainConfig c = SmallConfig();
-  c.curriculum_radius = 0.5;
-  c.curriculum_growth = 2.0;
-  c.curriculum_success = 0.0;
-  c.curriculum_full_radius = 1.5;
+  TrainConfig c = QuickCurriculumConfig();
   auto env_steps = [&](double keep, const std::string& name) {
     c.curriculum_keep = keep;
     TrainRequest r = OneIterationRequest(TrivialScenario(dir_), Path(name));
