@@ -195,14 +195,10 @@ std::pair<ObsBatch, torch::Tensor> PolicyNetImpl::ToCanonical(const ObsBatch& ba
 
 void PolicyNetImpl::UpdateNormalizer(const ObsBatch& batch) {
   torch::NoGradGuard no_grad;
-  if (config_.canonical_frame) {
-    const ObsBatch canonical = ToCanonical(batch).first;
-    Merge(ego_mean_, ego_var_, ego_count_, canonical.ego);
-    Merge(ent_mean_, ent_var_, ent_count_, canonical.entities);
-    return;
-  }
-  Merge(ego_mean_, ego_var_, ego_count_, batch.ego);
-  Merge(ent_mean_, ent_var_, ent_count_, batch.entities);
+  // The statistics of what the layers see: the canonical frame's features, when it is on.
+  const ObsBatch seen = config_.canonical_frame ? ToCanonical(batch).first : batch;
+  Merge(ego_mean_, ego_var_, ego_count_, seen.ego);
+  Merge(ent_mean_, ent_var_, ent_count_, seen.entities);
 }
 
 torch::Tensor PolicyNetImpl::NormEgo(const torch::Tensor& ego) const {
@@ -262,14 +258,14 @@ torch::Tensor PolicyNetImpl::Features(const ObsBatch& batch) {
 }
 
 std::pair<torch::Tensor, torch::Tensor> PolicyNetImpl::Forward(const ObsBatch& batch) {
-  if (config_.canonical_frame) {
-    const auto [canonical, quadrant] = ToCanonical(batch);
-    const torch::Tensor x = Features(canonical);
-    // The action back in the world frame; the value is a scalar.
-    return {RotateColumns(actor_->forward(x), quadrant, +1, {0}), critic_->forward(x).squeeze(1)};
+  if (!config_.canonical_frame) {
+    const torch::Tensor x = Features(batch);
+    return {actor_->forward(x), critic_->forward(x).squeeze(1)};
   }
-  const torch::Tensor x = Features(batch);
-  return {actor_->forward(x), critic_->forward(x).squeeze(1)};
+  const auto [canonical, quadrant] = ToCanonical(batch);
+  const torch::Tensor x = Features(canonical);
+  // The action back in the world frame; the value is a scalar.
+  return {RotateColumns(actor_->forward(x), quadrant, +1, {0}), critic_->forward(x).squeeze(1)};
 }
 
 void SetComputeThreads(int threads) {
