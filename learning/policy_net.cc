@@ -40,9 +40,11 @@ torch::nn::Sequential Mlp(int in, int h1, int h2, int out, double last_gain) {
   return net;
 }
 
+int NnoSlotFeatures(const NetConfig& c) { return core::kEntityFeatures + (c.nno_presence ? 1 : 0); }
+
 int HeadInput(const NetConfig& c) {
   return core::kEgoFeatures +
-         (c.encoder == EncoderKind::kDeepSet ? c.embedding : c.nno_k * core::kEntityFeatures);
+         (c.encoder == EncoderKind::kDeepSet ? c.embedding : c.nno_k * NnoSlotFeatures(c));
 }
 
 // Merges batch moments into running ones (Chan et al.).
@@ -141,6 +143,7 @@ PolicyNetImpl::PolicyNetImpl(const NetConfig& config) : config_(config) {
                                              torch::kFloat64));
   // Only in files of canonical-frame nets, so files written before it load unchanged.
   if (config_.canonical_frame) register_buffer("canonical_frame", torch::ones({1}, torch::kInt64));
+  if (config_.nno_presence) register_buffer("nno_presence", torch::ones({1}, torch::kInt64));
 }
 
 namespace {
@@ -242,8 +245,10 @@ torch::Tensor PolicyNetImpl::Features(const ObsBatch& batch) {
   // NNO: slot j of agent a holds its j-th nearest entity (entities arrive nearest first).
   const std::int64_t b = batch.size();
   const int k = config_.nno_k;
-  const torch::Tensor ent = NormEntities(batch.entities);
-  torch::Tensor slots = torch::zeros({b * k, core::kEntityFeatures});
+  const int width = NnoSlotFeatures(config_);
+  torch::Tensor ent = NormEntities(batch.entities);
+  if (config_.nno_presence) ent = torch::cat({ent, torch::ones({ent.size(0), 1})}, 1);
+  torch::Tensor slots = torch::zeros({b * k, width});
   const std::int64_t e = batch.entities.size(0);
   if (e > 0) {
     // Rank of each entity within its agent: position minus the agent's first entity index.
@@ -254,7 +259,7 @@ torch::Tensor PolicyNetImpl::Features(const ObsBatch& batch) {
     const torch::Tensor target = batch.entity_agent.masked_select(keep) * k + rank.masked_select(keep);
     slots = slots.index_copy(0, target, ent.index({keep}));
   }
-  return torch::cat({ego, slots.view({b, k * core::kEntityFeatures})}, 1);
+  return torch::cat({ego, slots.view({b, k * width})}, 1);
 }
 
 std::pair<torch::Tensor, torch::Tensor> PolicyNetImpl::Forward(const ObsBatch& batch) {
@@ -348,6 +353,18 @@ NetConfig ReadArchitecture(const std::string& path, const std::map<std::string, 
     }
     c.canonical_frame = true;
   }
+  if (const auto it = file.find("nno_presence"); it != file.end()) {
+    const StoredTensor& t = it->second;
+    if (t.sizes != std::vector<std::int64_t>{1} || t.type != StoredType::kInt64 ||
+        Elements<std::int64_t>(t)[0] != 1) {
+      throw io::ConfigError(path + ": nno_presence: expected the int64 value 1");
+    }
+    if (c.encoder != EncoderKind::kNno) {
+      throw io::ConfigError(path + ": nno_presence: set in a " + std::string(ToString(c.encoder)) +
+                            " policy (NNO only)");
+    }
+    c.nno_presence = true;
+  }
   if (expected && *expected != c.encoder) {
     throw io::ConfigError(path + ": is a " + ToString(c.encoder) + " policy, not a " +
                           ToString(*expected) + " policy");
@@ -433,6 +450,7 @@ void LoadPolicyState(const std::string& where, const std::string& bytes, PolicyN
     same("embedding", got.embedding, want.embedding);
   } else {
     same("nno_k", got.nno_k, want.nno_k);
+    same("nno_presence", got.nno_presence, want.nno_presence);
   }
   same("sensing_range", got.sensing_range, want.sensing_range);
   same("canonical_frame", got.canonical_frame, want.canonical_frame);

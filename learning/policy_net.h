@@ -5,8 +5,8 @@
 ///   DREAM: DeepSet encoder phi: [p_i, v_i, o_k] (6 + 15) -> 128 -> 256 -> 10 (ReLU), pooled over
 ///          the observed set (mean by default; sum, max), then actor/critic heads
 ///          [destination - p, p, v, embedding] (9 + 10) -> 128 -> 256 -> 3 | 1.
-///   NNO:   the k nearest entities' features (k x 15, nearest first, zero-padded), concatenated
-///          with the ego vector, through the same heads: the encoder is the only difference.
+///   NNO:   the k nearest entities' features (k x 15, nearest first, zero-padded; k x 16 with
+///          a presence flag per slot), concatenated with the ego vector, through the same heads: the encoder is the only difference.
 /// Inputs are normalised with running statistics kept as buffers, so they travel with the model.
 
 #include "core/observation.h"
@@ -39,6 +39,10 @@ struct NetConfig {
   /// symmetry (the paper's) the four pads of a layer become one task; the information is the
   /// same (the rotation is read off the ego features).
   bool canonical_frame = false;
+  /// NNO: each slot carries a presence flag (1 = an entity, 0 = empty) beside its 15 features.
+  /// Without it an empty slot is all zeros after normalisation, the same input as an entity
+  /// at the running mean.
+  bool nno_presence = false;
 };
 
 /// A batch of agents' observations as tensors (normalisation happens inside the net).

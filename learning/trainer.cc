@@ -70,6 +70,7 @@ NetConfig MakeNetConfig(const TrainConfig& c) {
   n.embedding = c.embedding;
   n.init_log_std = c.init_log_std;
   n.canonical_frame = c.canonical_frame;
+  n.nno_presence = c.nno_presence;
   return n;
 }
 
@@ -778,6 +779,8 @@ TrainConfig LoadTrainConfig(const std::string& path) {
   r.Read("embedding", &c.embedding, 1, 1024);
   r.Read("init_log_std", &c.init_log_std);
   r.Read("canonical_frame", &c.canonical_frame);
+  r.Read("nno_presence", &c.nno_presence);
+  if (c.nno_presence && c.algo != "nno") r.Fail("nno_presence", "value true needs algo nno");
   r.Read("episodes_per_iteration", &c.episodes_per_iteration, 1, 100000);
   r.Read("epochs", &c.epochs, 1, 1000);
   r.Read("minibatch", &c.minibatch, 1, 1 << 20);
@@ -885,9 +888,9 @@ struct LocalTrainer::Impl {
     const NetConfig& b = net->config();
     if (a.hidden1 != b.hidden1 || a.hidden2 != b.hidden2 || a.embedding != b.embedding ||
         a.nno_k != b.nno_k || a.pooling != b.pooling || a.sensing_range != b.sensing_range ||
-        a.canonical_frame != b.canonical_frame) {
-      throw io::ConfigError(path + ": architecture: differs from the training config "
-                            "(hidden sizes, embedding, nno_k, pooling, sensing_range or canonical_frame)");
+        a.canonical_frame != b.canonical_frame || a.nno_presence != b.nno_presence) {
+      throw io::ConfigError(path + ": architecture: differs from the training config (hidden "
+                            "sizes, embedding, nno_k, pooling, sensing_range, canonical_frame or nno_presence)");
     }
     torch::NoGradGuard no_grad;
     auto src = init->named_parameters();

@@ -24,6 +24,8 @@ struct TrainConfig {
   double init_log_std = -0.5;
   /// Observe and act in the destination's quadrant frame (NetConfig::canonical_frame).
   bool canonical_frame = false;
+  /// NNO: a presence flag per slot (NetConfig::nno_presence).
+  bool nno_presence = false;
 
   int episodes_per_iteration = 8;    ///< rollout = this many complete episodes
   int epochs = 4;                    ///< PPO epochs per rollout

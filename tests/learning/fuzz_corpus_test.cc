@@ -91,6 +91,8 @@ TEST(FuzzCorpusTest, TrainConfigSeedsLoadOrAreRefusedAtTheirField) {
       {"bad_adam_beta1.yaml", "adam_beta1: value 1.000000 must be in [0, 1)"},
       {"bad_log_std_bounds.yaml", "log_std_min: bounds"},
       {"bad_nno_k.yaml", "nno_k"},
+      {"nno_presence.yaml", ""},
+      {"bad_nno_presence.yaml", "nno_presence: value true needs algo nno"},
   };
   ExpectOutcomes("tests/fuzz/corpus/fuzz_train_yaml", outcomes,
                  [](const std::string&, const std::string& path) { LoadTrainConfig(path); });

@@ -192,6 +192,32 @@ TEST(CanonicalFrameTest, TheActionTurnsWithTheWorld) {
     }
   }
 }
+// Without the flag, an empty NNO slot (zeros after normalisation) is the same input as an
+// entity at the running mean; with it the two differ. A fresh net's statistics are mean 0,
+// variance 1, so an all-zero entity is "at the mean".
+TEST(NnoPresenceTest, AnEmptySlotIsNotAnEntityAtTheMean) {
+  for (bool presence : {false, true}) {
+    torch::manual_seed(6);
+    NetConfig c;
+    c.encoder = EncoderKind::kNno;
+    c.nno_presence = presence;
+    PolicyNet net(c);
+    torch::NoGradGuard no_grad;
+    const core::Observation empty = RandomObservation({0}, 3);
+    core::Observation at_mean = empty;
+    at_mean.entities.assign(core::kEntityFeatures, 0.0f);
+    at_mean.entity_offset.back() = 1;
+    const auto [mean_e, value_e] = net->Forward(MakeBatch(empty));
+    const auto [mean_m, value_m] = net->Forward(MakeBatch(at_mean));
+    const double gap = (mean_e - mean_m).abs().max().item<double>() + (value_e - value_m).abs().max().item<double>();
+    if (presence) {
+      EXPECT_GT(gap, 1e-5);
+    } else {
+      EXPECT_EQ(gap, 0.0);
+    }
+  }
+}
+
 TEST(GaeTest, MatchesAHandComputedExample) {
   // One agent, three steps, terminal at the last; gamma 0.9, lambda 0.5.
   const std::vector<float> r = {1.0f, 0.0f, 2.0f}, v = {0.5f, 1.0f, 1.5f};
@@ -251,17 +277,24 @@ class TempDir : public ::testing::Test {
 using PolicyFileTest = TempDir;
 
 TEST_F(PolicyFileTest, SaveLoadRoundTripGivesIdenticalActions) {
-  for (bool canonical : {false, true}) {
+  // DeepSet in both frames; NNO with and without the presence flag.
+  const std::vector<std::pair<EncoderKind, bool>> cases = {
+      {EncoderKind::kDeepSet, false}, {EncoderKind::kDeepSet, true}, {EncoderKind::kNno, false}, {EncoderKind::kNno, true}};
+  for (const auto& [kind, flag] : cases) {
+    const bool canonical = kind == EncoderKind::kDeepSet && flag;
+    const bool presence = kind == EncoderKind::kNno && flag;
     torch::manual_seed(6);
     NetConfig c;
+    c.encoder = kind;
     c.canonical_frame = canonical;
+    c.nno_presence = presence;
     PolicyNet net{c};
     const core::Observation obs = RandomObservation({4, 9, 0}, 7);
     net->UpdateNormalizer(MakeBatch(obs));
     SavePolicy(net, Path("p.pt"));
-    const EncoderKind kind = EncoderKind::kDeepSet;
     PolicyNet loaded = LoadPolicy(Path("p.pt"), &kind);
     EXPECT_EQ(loaded->config().canonical_frame, canonical);
+    EXPECT_EQ(loaded->config().nno_presence, presence);
     torch::NoGradGuard no_grad;
     const auto a = net->Forward(MakeBatch(obs)).first;
     const auto b = loaded->Forward(MakeBatch(obs)).first;
@@ -799,7 +832,8 @@ TEST(TrainConfigTest, BadValuesAreRefusedWithFieldAndValue) {
            {"uavs_min: 9\nuavs_max: 8\n", "uavs_min: value 9 must be in [1, uavs_max 8]"},
            {"nces_min: -1\nnces_max: 16\n", "nces_min: value -1 must be in [0, nces_max 16]"},
            {"entropy_final_fraction: 2\n", "entropy_final_fraction: value 2"},
-           {"schedule_steps: -5\n", "schedule_steps: value '-5' must be >= 0"}}) {
+           {"schedule_steps: -5\n", "schedule_steps: value '-5' must be >= 0"},
+           {"nno_presence: true\n", "nno_presence: value true needs algo nno"}}) {
     std::ofstream(path) << text;
     try {
       LoadTrainConfig(path.string());

@@ -1,0 +1,3 @@
+# The presence flag belongs to NNO slots: refused for DREAM.
+algo: dream
+nno_presence: true
