@@ -13,10 +13,16 @@ controllers:
   - {controller: "dream:../policies/dream_scratch.pt"}
   - {controller: "nno:../policies/nno_scratch.pt"}
   # Probes (data/policies/probes/), base cell only: the shipped recipes with the other
-  # training seed; in the world frame (canonical_frame off) at 4e6 and at 2e6 steps (shipped
+  # training seeds (DREAM seed 11 was shipped before); with the paper's 3 m sensing range; NNO
+  # without the presence flag (shipped before); in the world frame (canonical_frame off) at 4e6 and at 2e6 steps (shipped
   # before); the same recipes with a 5e6-step budget and the learning rate annealed over all
   # of it; and the earlier recipes (Table I's entropy 0.01, learning rate 3e-4) at 5e6 and 2e6.
   - {controller: "dream:../policies/probes/dream_scratch_seed1.pt", sweeps: false}
+  - {controller: "dream:../policies/probes/dream_scratch_seed11.pt", sweeps: false}
+  - {controller: "dream:../policies/probes/dream_scratch_seed31.pt", sweeps: false}
+  - {controller: "dream:../policies/probes/dream_scratch_sensing3.pt", sweeps: false}
+  - {controller: "nno:../policies/probes/nno_scratch_no_presence.pt", sweeps: false}
+  - {controller: "nno:../policies/probes/nno_scratch_presence_sensing3.pt", sweeps: false}
   - {controller: "nno:../policies/probes/nno_scratch_seed1.pt", sweeps: false}
   - {controller: "dream:../policies/probes/dream_scratch_world.pt", sweeps: false}
   - {controller: "dream:../policies/probes/dream_scratch_world_seed11.pt", sweeps: false}

@@ -6,6 +6,7 @@ algo: nno
 nno_k: 5                    # nearest entities kept (SPEC [choice])
 sensing_range: 1.5          # m [2-core]: fewer, nearer entities per UAV (paper/SPEC default 3 m)
 canonical_frame: true       # [symmetry] observe and act in the destination's quadrant frame (README)
+nno_presence: true          # [slots] a presence flag per slot, so an empty slot is not an entity at the mean (README)
 init_log_std: -1.0          # [PPO] std 0.37 m/s^2 (a_max is 1): the success bonus, not noise, drives learning
 episodes_per_iteration: 16  # [PPO] 96 missions per rollout
 epochs: 4

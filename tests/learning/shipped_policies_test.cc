@@ -40,10 +40,10 @@ INSTANTIATE_TEST_SUITE_P(Policies, ShippedPolicyTest,
                                            "dream:data/policies/dream_finetuned.pt",
                                            "dream:data/policies/dream_density.pt"));
 
-// The from-scratch policies (README "PPO from scratch"): DREAM scores 87.7 % on 100 episodes
-// and 28 of these 30 missions, so its floor is 22. NNO, trained the same way with the same
-// budget, scores 17.8 % and 8 of these 30: its floor is 3 (the NNO shipped before, 1.3 %,
-// scores 0 here).
+// The from-scratch policies (README "PPO from scratch"): DREAM scores 90.7 % on 100 episodes
+// and 29 of these 30 missions, so its floor is 22. NNO, trained the same way with the same
+// budget, scores 25.7 % and 6 of these 30: its floor is 3 (an NNO shipped before, 1.3 %,
+// scored 0 here).
 TEST(ShippedScratchPolicyTest, FlyFiveEpisodesAboveTheirFloors) {
   EXPECT_GE(SuccessesInFiveEpisodes("dream:data/policies/dream_scratch.pt"), 22);
   EXPECT_GE(SuccessesInFiveEpisodes("nno:data/policies/nno_scratch.pt"), 3);

@@ -1,4 +1,4 @@
-# Probe (issue 11): the shipped from-scratch NNO recipe (data/train/nno_scratch.yaml) with training seed 1, 4e6 env steps.
+# Probe (issue 11): the from-scratch NNO recipe without the presence flag (data/train/nno_scratch.yaml before nno_presence), training seed 1, 4e6 env steps.
 # NNO from random initialisation: PPO-GAE alone, no demonstrations, no expert (issue 11),
 # with a reverse curriculum over the start distance. Table I values where the paper gives
 # them; departures are marked [2-core], [PPO] or [curriculum] and explained in the README
