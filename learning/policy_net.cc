@@ -301,6 +301,20 @@ void SavePolicy(PolicyNet& net, const std::string& path) {
 
 namespace {
 
+// An optional flag of the architecture, stored as a buffer only when on (so files written
+// before it load unchanged): on when present, which it may only be as the int64 value 1.
+bool ReadFlag(const std::string& path, const std::map<std::string, StoredTensor>& file,
+              const char* name) {
+  const auto it = file.find(name);
+  if (it == file.end()) return false;
+  const StoredTensor& t = it->second;
+  if (t.sizes != std::vector<std::int64_t>{1} || t.type != StoredType::kInt64 ||
+      Elements<std::int64_t>(t)[0] != 1) {
+    throw io::ConfigError(path + ": " + name + ": expected the int64 value 1");
+  }
+  return true;
+}
+
 // The architecture record of a policy archive, every field range-checked (the ranges `train`
 // accepts) before anything is allocated from it.
 NetConfig ReadArchitecture(const std::string& path, const std::map<std::string, StoredTensor>& file,
@@ -345,25 +359,11 @@ NetConfig ReadArchitecture(const std::string& path, const std::map<std::string, 
   if (!std::isfinite(c.init_log_std)) {
     throw io::ConfigError(path + ": architecture.init_log_std: value must be finite");
   }
-  if (const auto it = file.find("canonical_frame"); it != file.end()) {
-    const StoredTensor& t = it->second;
-    if (t.sizes != std::vector<std::int64_t>{1} || t.type != StoredType::kInt64 ||
-        Elements<std::int64_t>(t)[0] != 1) {
-      throw io::ConfigError(path + ": canonical_frame: expected the int64 value 1");
-    }
-    c.canonical_frame = true;
-  }
-  if (const auto it = file.find("nno_presence"); it != file.end()) {
-    const StoredTensor& t = it->second;
-    if (t.sizes != std::vector<std::int64_t>{1} || t.type != StoredType::kInt64 ||
-        Elements<std::int64_t>(t)[0] != 1) {
-      throw io::ConfigError(path + ": nno_presence: expected the int64 value 1");
-    }
-    if (c.encoder != EncoderKind::kNno) {
-      throw io::ConfigError(path + ": nno_presence: set in a " + std::string(ToString(c.encoder)) +
-                            " policy (NNO only)");
-    }
-    c.nno_presence = true;
+  c.canonical_frame = ReadFlag(path, file, "canonical_frame");
+  c.nno_presence = ReadFlag(path, file, "nno_presence");
+  if (c.nno_presence && c.encoder != EncoderKind::kNno) {
+    throw io::ConfigError(path + ": nno_presence: set in a " + std::string(ToString(c.encoder)) +
+                          " policy (NNO only)");
   }
   if (expected && *expected != c.encoder) {
     throw io::ConfigError(path + ": is a " + ToString(c.encoder) + " policy, not a " +

@@ -6,7 +6,8 @@
 ///          the observed set (mean by default; sum, max), then actor/critic heads
 ///          [destination - p, p, v, embedding] (9 + 10) -> 128 -> 256 -> 3 | 1.
 ///   NNO:   the k nearest entities' features (k x 15, nearest first, zero-padded; k x 16 with
-///          a presence flag per slot), concatenated with the ego vector, through the same heads: the encoder is the only difference.
+///          a presence flag per slot), concatenated with the ego vector, through the same
+///          heads: the encoder is the only difference.
 /// Inputs are normalised with running statistics kept as buffers, so they travel with the model.
 
 #include "core/observation.h"
