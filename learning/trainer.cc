@@ -940,9 +940,10 @@ struct LocalTrainer::Impl {
     for (const TrainWorld& w : worlds) {
       const std::size_t before = data.size(), entities = data.obs.entities.size();
       if (w.expert) {
-        const DaggerReport d = DaggerRound(*w.model, net, w.expert, w.seed,
-                                           1000000 + std::int64_t(round) * config.dagger_episodes,
-                                           config.dagger_episodes, beta, &rng, &data);
+        const std::int64_t first = 1000000 + std::int64_t(round) * config.dagger_episodes;
+        const DaggerReport d = DrawsWorlds() ? DaggerRoundInDrawnWorlds(w, first, beta)
+                                             : DaggerRound(*w.model, net, w.expert, w.seed, first,
+                                                           config.dagger_episodes, beta, &rng, &data);
         report.agent_steps += d.samples;
         success += d.success_rate;
         ++flown;
@@ -970,6 +971,25 @@ struct LocalTrainer::Impl {
     return report;
   }
 
+  bool DrawsWorlds() const { return config.uavs_max > 0 || config.nces_max >= 0; }
+
+  // A DAgger round whose episodes each draw their world as the rollouts do (at the scenario's
+  // own starts), so the student is labelled in the densities it will be trained and judged in.
+  DaggerReport DaggerRoundInDrawnWorlds(const TrainWorld& w, std::int64_t first, double beta) {
+    DaggerReport all;
+    double successes = 0.0;
+    int missions = 0;
+    for (std::int64_t episode = first; episode < first + config.dagger_episodes; ++episode) {
+      const core::Model world = RolloutWorld(*w.model, w.seed, episode, /*start_radius=*/0.0);
+      const DaggerReport d = DaggerRound(world, net, w.expert, w.seed, episode, 1, beta, &rng, &data);
+      all.samples += d.samples;
+      successes += d.success_rate * world.config().num_uavs;
+      missions += world.config().num_uavs;
+    }
+    all.success_rate = missions > 0 ? successes / missions : 0.0;
+    return all;
+  }
+
   // The world a rollout episode flies: the scenario, with its UAV and NCE counts drawn for
   // this episode (uavs_max, nces_max) and its starts moved near the destinations
   // (the curriculum's start_radius, while it runs); with neither, a copy of the scenario's own.
@@ -991,7 +1011,7 @@ struct LocalTrainer::Impl {
                std::vector<std::int64_t>* experience_bytes = nullptr) {
     const double start_radius = st.curriculum_radius;
     const std::int64_t first = static_cast<std::int64_t>(st.iteration) * config.episodes_per_iteration;
-    const bool drawn = config.uavs_max > 0 || config.nces_max >= 0;
+    const bool drawn = DrawsWorlds();
     // Flying the scenario's missions (after the curriculum, or without one), the first `near`
     // episodes still start near their destinations.
     const int near = start_radius == 0.0 ? static_cast<int>(std::lround(config.curriculum_keep *

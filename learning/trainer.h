@@ -101,10 +101,10 @@ struct TrainConfig {
   /// taught keep being practised.
   double curriculum_keep = 0.0;
 
-  /// Worlds drawn per PPO episode (density training): each rollout episode flies the
-  /// scenario with its UAV count drawn uniformly from [uavs_min, uavs_max] and its NCE count
-  /// from [nces_min, nces_max], from a generator of its own seeded by the world's seed and the
-  /// episode index. uavs_max 0 / nces_max -1: the scenario's count.
+  /// Worlds drawn per episode (density training): each PPO rollout and DAgger episode flies
+  /// the scenario with its UAV count drawn uniformly from [uavs_min, uavs_max] and its NCE
+  /// count from [nces_min, nces_max], from a generator of its own seeded by the world's seed
+  /// and the episode index. uavs_max 0 / nces_max -1: the scenario's count.
   int uavs_min = 0, uavs_max = 0;
   int nces_min = -1, nces_max = -1;
 

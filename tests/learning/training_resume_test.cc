@@ -1,7 +1,8 @@
 // A run killed after its warm start (cloning, DAgger) and one PPO iteration, resumed, equals
 // the uninterrupted run bit for bit: parameters, input statistics, and every curve column but
 // the wall clock. The PPO knobs that carry state across iterations (return-spread scaling, the
-// learning-rate schedule, KL early stop, timeout bootstrapping) are all on.
+// learning-rate schedule, KL early stop, timeout bootstrapping) are all on. Also: DAgger's
+// episodes fly the drawn worlds of density training.
 
 #include "core/demonstrations.h"
 #include "core/scenario.h"
@@ -121,6 +122,47 @@ TEST(TrainingResumeTest, ResumeAfterCloningDaggerAndPpoEqualsAnUninterruptedRun)
   for (const auto& p : ba) EXPECT_TRUE(torch::equal(p.value(), bb[p.key()])) << p.key();
   EXPECT_EQ(CurveWithoutWallTime(first.out_dir + "/learning_curve.csv"),
             CurveWithoutWallTime(straight.out_dir + "/learning_curve.csv"));
+  fs::remove_all(dir);
+}
+
+// DAgger rounds under uavs_max/nces_max label states of the drawn worlds: drawing the
+// scenario's own counts changes nothing, drawing one UAV labels one UAV's states.
+TEST(TrainingResumeTest, DaggerFliesTheDrawnWorlds) {
+  const fs::path dir = fs::temp_directory_path() / ("vp_dagger_worlds." + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string scenario = (dir / "three.yaml").string();
+  std::ofstream(scenario) << "name: three\nvertiport: " << fs::absolute("data/vertiport.yaml").string()
+                          << "\nhorizon_steps: 30\nuav: {count: 3}\nnce: {count: 1}\n";
+  const core::Model model = core::Model::Load(scenario);
+  auto expert = planners::MakeClassicalController("potential", model);
+  ASSERT_TRUE(expert);
+  auto labelled = [&](int uavs_min, int uavs_max, int nces_max) {
+    TrainConfig config;
+    config.hidden1 = config.hidden2 = 16;
+    config.threads = 1;
+    config.dagger_episodes = 3;
+    config.dagger_epochs = 1;
+    config.sensing_range = 1.5;
+    config.uavs_min = uavs_min;
+    config.uavs_max = uavs_max;
+    config.nces_min = nces_max < 0 ? -1 : 0;
+    config.nces_max = nces_max;
+    TrainWorld world;
+    world.model = &model;
+    world.seed = 9;
+    world.expert = expert.get();
+    LocalTrainer trainer(config, {world}, 9);
+    trainer.WarmStart(/*progress=*/false);  // no demonstrations, no rounds: the data set starts empty
+    return trainer.DaggerIterate().agent_steps;
+  };
+  const std::int64_t own = labelled(0, 0, -1);
+  ASSERT_GT(own, 0);
+  EXPECT_EQ(labelled(3, 3, -1), own);  // the same worlds, episode by episode
+  const std::int64_t one = labelled(1, 1, -1);
+  EXPECT_GT(one, 0);
+  EXPECT_LE(one, 3 * 30);  // 3 episodes of one UAV, at most 30 steps each
+  EXPECT_LT(one, own);
   fs::remove_all(dir);
 }
 
