@@ -1,8 +1,9 @@
-# PPO fine-tuning of the shipped DREAM policy for density (issue 11, section 5;
-# `--init data/policies/dream.pt`): every rollout episode draws its world, 4-8 UAVs and 0-16
-# NCEs, so the DeepSet sees the set sizes of the paper's Fig. 7. Otherwise
-# data/train/dream_finetune.yaml, with a learning rate 5e-5 instead of 3e-5 (new worlds). 1e-4 over 1 000 000 steps
-# (probes/dream_density_lr1e-4.*) did worse on validation.
+# DREAM trained for density (issue 11, section 5; README "Trained for density"), from the shipped
+# DREAM (`--init data/policies/dream.pt --expert potential`): 6 DAgger rounds with the potential
+# expert in drawn worlds, then PPO fine-tuning in drawn worlds. Every DAgger and rollout episode
+# draws its world, 4-8 UAVs and 0-16 NCEs, so the DeepSet sees the set sizes of the paper's Fig. 7.
+# The PPO part is data/train/dream_finetune.yaml with a learning rate 5e-5 instead of 3e-5 (new
+# worlds). The same without DAgger: probes/dream_density_ppo_only.yaml (shipped before).
 algo: dream
 pooling: mean
 sensing_range: 1.5
@@ -26,7 +27,7 @@ normalize_returns: true
 bootstrap_timeouts: true
 target_kl: 0.01
 critic_warmup_iterations: 10  # the value head learns the new reward before the actor moves
-freeze_normalizer: true     # the input statistics the actor was fitted to
+freeze_normalizer: true     # the input statistics the actor was fitted to (DAgger and PPO)
 threads: 1
 checkpoint_every: 5
 snapshot_every: 10
@@ -34,3 +35,9 @@ uavs_min: 4
 uavs_max: 8
 nces_min: 0
 nces_max: 16
+dagger_rounds: 6            # labelled by the expert in the drawn worlds, before PPO (beta halved per round)
+dagger_episodes: 40
+dagger_epochs: 6
+dagger_beta: 0.5
+bc_minibatch: 512           # the refit after each DAgger round
+bc_learning_rate: 0.001

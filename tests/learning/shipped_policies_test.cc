@@ -38,10 +38,11 @@ TEST_P(ShippedPolicyTest, FliesFiveEpisodesAtAFloorOf80PercentSuccess) {
 INSTANTIATE_TEST_SUITE_P(Policies, ShippedPolicyTest,
                          ::testing::Values("dream:data/policies/dream.pt", "nno:data/policies/nno.pt",
                                            "dream:data/policies/dream_finetuned.pt",
-                                           "dream:data/policies/dream_density.pt"));
+                                           "dream:data/policies/dream_density.pt",
+                                           "nno:data/policies/nno_density.pt"));
 
-// The from-scratch policies (README "PPO from scratch"): DREAM scores 90.7 % on 100 episodes
-// and 29 of these 30 missions, so its floor is 22. NNO, trained the same way with the same
+// The from-scratch policies (README "PPO from scratch"): DREAM scores 92.0 % on 100 episodes
+// and 27 of these 30 missions (the one shipped before: 90.7 % and 29), so its floor is 22. NNO, trained the same way with the same
 // budget, scores 25.7 % and 6 of these 30: its floor is 3 (an NNO shipped before, 1.3 %,
 // scored 0 here).
 TEST(ShippedScratchPolicyTest, FlyFiveEpisodesAboveTheirFloors) {

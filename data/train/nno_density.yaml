@@ -1,0 +1,40 @@
+# NNO trained for density (issue 11, section 5; README "Trained for density"), from the shipped
+# NNO (`--init data/policies/nno.pt --expert potential`): data/train/dream_density.yaml with the
+# NNO encoder (its k = 5 slots: beyond 5 observed entities the farthest are left out).
+algo: nno
+nno_k: 5
+sensing_range: 1.5
+init_log_std: -2.0          # std 0.14 m/s^2: explore near the policy
+log_std_min: -3.0
+log_std_max: -1.0
+episodes_per_iteration: 16  # 96 missions per rollout: less noisy advantages near 97 % success
+epochs: 4
+minibatch: 512              # [2-core] Table I: 64
+learning_rate: 0.00005      # [PPO] 6x below the from-scratch rate
+lr_schedule: linear
+lr_final_fraction: 0.1
+gamma: 0.99
+gae_lambda: 0.95
+clip: 0.2
+entropy_coef: 0.0           # [PPO] Table I 0.01: no push to widen the noise of a trained policy
+value_coef: 0.5
+max_grad_norm: 0.5
+reward_scale: 1.0
+normalize_returns: true
+bootstrap_timeouts: true
+target_kl: 0.01
+critic_warmup_iterations: 10  # the value head learns the new reward before the actor moves
+freeze_normalizer: true     # the input statistics the actor was fitted to (DAgger and PPO)
+threads: 1
+checkpoint_every: 5
+snapshot_every: 10
+uavs_min: 4
+uavs_max: 8
+nces_min: 0
+nces_max: 16
+dagger_rounds: 6            # labelled by the expert in the drawn worlds, before PPO (beta halved per round)
+dagger_episodes: 40
+dagger_epochs: 6
+dagger_beta: 0.5
+bc_minibatch: 512           # the refit after each DAgger round
+bc_learning_rate: 0.001
