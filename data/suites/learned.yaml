@@ -13,14 +13,15 @@ controllers:
   - {controller: "nno:../policies/nno_density.pt"}
   - {controller: "dream:../policies/dream_scratch.pt"}
   - {controller: "nno:../policies/nno_scratch.pt"}
-  # Probes (data/policies/probes/), base cell only: the shipped DREAM recipe at 4e6 steps
-  # (shipped before) and its seed 11 at 8e6; the shipped recipes with the other
+  # Probes (data/policies/probes/), base cell only: the shipped recipes at 4e6 steps (shipped
+  # before), DREAM's other seeds at 8e6; the shipped recipes with the other
   # training seeds (DREAM seed 11 at 4e6 was shipped before those); with the paper's 3 m sensing range; NNO
   # without the presence flag (shipped before); in the world frame (canonical_frame off) at 4e6 and at 2e6 steps (shipped
   # before); the same recipes with a 5e6-step budget and the learning rate annealed over all
   # of it; and the earlier recipes (Table I's entropy 0.01, learning rate 3e-4) at 5e6 and 2e6.
   - {controller: "dream:../policies/probes/dream_density_ppo_only.pt"}  # density without DAgger (shipped before), all cells
   - {controller: "dream:../policies/probes/dream_scratch_4M.pt", sweeps: false}
+  - {controller: "nno:../policies/probes/nno_scratch_4M.pt", sweeps: false}
   - {controller: "dream:../policies/probes/dream_scratch_seed11_8M.pt", sweeps: false}
   - {controller: "dream:../policies/probes/dream_scratch_seed1.pt", sweeps: false}
   - {controller: "dream:../policies/probes/dream_scratch_seed11.pt", sweeps: false}

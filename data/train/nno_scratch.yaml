@@ -14,7 +14,7 @@ minibatch: 512              # [2-core] Table I: 64 (larger GEMMs, fewer steps pe
 learning_rate: 0.001        # [PPO] Table I gives none; the earlier recipe had 3e-4 (CleanRL)
 lr_schedule: linear
 lr_final_fraction: 0.1
-schedule_steps: 2000000      # [PPO] annealed over the first 2e6 env steps, then held at 1e-4 (the run is 4e6)
+schedule_steps: 2000000     # [PPO] annealed over the first 2e6 env steps, then held at 1e-4 (the run is 8e6)
 adam_beta1: 0.9
 adam_beta2: 0.999
 gamma: 0.99
