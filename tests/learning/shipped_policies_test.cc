@@ -42,9 +42,9 @@ INSTANTIATE_TEST_SUITE_P(Policies, ShippedPolicyTest,
                                            "nno:data/policies/nno_density.pt"));
 
 // The from-scratch policies (README "PPO from scratch"): DREAM scores 92.0 % on 100 episodes
-// and 27 of these 30 missions (the one shipped before: 90.7 % and 29), so its floor is 22. NNO, trained the same way with the same
-// budget, scores 25.7 % and 6 of these 30: its floor is 3 (an NNO shipped before, 1.3 %,
-// scored 0 here).
+// and 27 of these 30 missions (the one shipped before: 90.7 % and 29), so its floor is 22.
+// NNO, trained the same way with the same budget, scores 44.3 % and 15 of these 30 (at 4e6
+// steps: 25.7 % and 6): its floor is 3 (an NNO shipped before, 1.3 %, scored 0 here).
 TEST(ShippedScratchPolicyTest, FlyFiveEpisodesAboveTheirFloors) {
   EXPECT_GE(SuccessesInFiveEpisodes("dream:data/policies/dream_scratch.pt"), 22);
   EXPECT_GE(SuccessesInFiveEpisodes("nno:data/policies/nno_scratch.pt"), 3);
