@@ -104,7 +104,9 @@ struct TrainConfig {
   /// Worlds drawn per episode (density training): each PPO rollout and DAgger episode flies
   /// the scenario with its UAV count drawn uniformly from [uavs_min, uavs_max] and its NCE
   /// count from [nces_min, nces_max], from a generator of its own seeded by the world's seed
-  /// and the episode index. uavs_max 0 / nces_max -1: the scenario's count.
+  /// and the episode index. uavs_max 0 / nces_max -1: the scenario's count. DAgger's expert
+  /// then labels states of worlds it was not built for: fine for the stateless `potential`;
+  /// an `ompl:` expert keeps the base scenario's planner and is untested there.
   int uavs_min = 0, uavs_max = 0;
   int nces_min = -1, nces_max = -1;
 

@@ -10,7 +10,7 @@ log_std_max: -1.0
 episodes_per_iteration: 16  # 96 missions per rollout: less noisy advantages near 97 % success
 epochs: 4
 minibatch: 512              # [2-core] Table I: 64
-learning_rate: 0.00005      # [PPO] 6x below the from-scratch rate
+learning_rate: 0.00005      # [PPO] 20x below the from-scratch rate (1e-3)
 lr_schedule: linear
 lr_final_fraction: 0.1
 gamma: 0.99

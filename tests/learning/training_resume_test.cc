@@ -2,7 +2,7 @@
 // the uninterrupted run bit for bit: parameters, input statistics, and every curve column but
 // the wall clock. The PPO knobs that carry state across iterations (return-spread scaling, the
 // learning-rate schedule, KL early stop, timeout bootstrapping) are all on. Also: DAgger's
-// episodes fly the drawn worlds of density training.
+// episodes fly the drawn worlds of density training (DaggerWorldsTest).
 
 #include "core/demonstrations.h"
 #include "core/scenario.h"
@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <utility>
 #include <unistd.h>
 
 namespace vp::learning {
@@ -126,8 +127,9 @@ TEST(TrainingResumeTest, ResumeAfterCloningDaggerAndPpoEqualsAnUninterruptedRun)
 }
 
 // DAgger rounds under uavs_max/nces_max label states of the drawn worlds: drawing the
-// scenario's own counts changes nothing, drawing one UAV labels one UAV's states.
-TEST(TrainingResumeTest, DaggerFliesTheDrawnWorlds) {
+// scenario's own counts changes nothing, drawing one UAV labels one UAV's states, and drawing
+// no NCE leaves the NCE out of what the student observes.
+TEST(DaggerWorldsTest, DaggerFliesTheDrawnWorlds) {
   const fs::path dir = fs::temp_directory_path() / ("vp_dagger_worlds." + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
@@ -137,16 +139,17 @@ TEST(TrainingResumeTest, DaggerFliesTheDrawnWorlds) {
   const core::Model model = core::Model::Load(scenario);
   auto expert = planners::MakeClassicalController("potential", model);
   ASSERT_TRUE(expert);
-  auto labelled = [&](int uavs_min, int uavs_max, int nces_max) {
+  // One DAgger round of 3 episodes: (states labelled, bytes of experience with the entities).
+  auto labelled = [&](int uavs_min, int uavs_max, int nces_min, int nces_max) {
     TrainConfig config;
     config.hidden1 = config.hidden2 = 16;
     config.threads = 1;
     config.dagger_episodes = 3;
     config.dagger_epochs = 1;
-    config.sensing_range = 1.5;
+    config.sensing_range = 3.0;
     config.uavs_min = uavs_min;
     config.uavs_max = uavs_max;
-    config.nces_min = nces_max < 0 ? -1 : 0;
+    config.nces_min = nces_min;
     config.nces_max = nces_max;
     TrainWorld world;
     world.model = &model;
@@ -154,15 +157,18 @@ TEST(TrainingResumeTest, DaggerFliesTheDrawnWorlds) {
     world.expert = expert.get();
     LocalTrainer trainer(config, {world}, 9);
     trainer.WarmStart(/*progress=*/false);  // no demonstrations, no rounds: the data set starts empty
-    return trainer.DaggerIterate().agent_steps;
+    const IterationReport report = trainer.DaggerIterate();
+    return std::make_pair(report.agent_steps, report.experience_bytes.at(0));
   };
-  const std::int64_t own = labelled(0, 0, -1);
-  ASSERT_GT(own, 0);
-  EXPECT_EQ(labelled(3, 3, -1), own);  // the same worlds, episode by episode
-  const std::int64_t one = labelled(1, 1, -1);
-  EXPECT_GT(one, 0);
-  EXPECT_LE(one, 3 * 30);  // 3 episodes of one UAV, at most 30 steps each
-  EXPECT_LT(one, own);
+  const auto own = labelled(0, 0, -1, -1);
+  ASSERT_GT(own.first, 0);
+  EXPECT_EQ(labelled(3, 3, 1, 1), own);  // the scenario's counts drawn: the same worlds
+  const auto one = labelled(1, 1, -1, -1);
+  EXPECT_GT(one.first, 0);
+  EXPECT_LE(one.first, 3 * 30);  // 3 episodes of one UAV, at most 30 steps each
+  EXPECT_LT(one.first, own.first);
+  const auto no_nce = labelled(0, 0, 0, 0);
+  EXPECT_NE(no_nce, own);  // the NCE is seen (3 m range) unless it is drawn away
   fs::remove_all(dir);
 }
 
