@@ -69,7 +69,6 @@ DaggerReport DaggerRound(const core::Model& model, PolicyNet& net, core::Control
   options.sensing_range = net->config().sensing_range;
   std::vector<core::Vec3> labels(num_uavs), actions(num_uavs);
   core::StepResult result;
-  std::int64_t missions = 0, successes = 0;
   for (std::int64_t episode = first; episode < first + count; ++episode) {
     core::EpisodeState state;
     core::ResetEpisode(model, seed, episode, &state);
@@ -99,11 +98,10 @@ DaggerReport DaggerRound(const core::Model& model, PolicyNet& net, core::Control
     }
     expert->EndEpisode(model, state);
     for (const core::UavState& u : state.uavs) {
-      ++missions;
-      successes += u.status == core::UavStatus::kSuccess;
+      ++report.missions;
+      report.successes += u.status == core::UavStatus::kSuccess;
     }
   }
-  report.success_rate = missions > 0 ? double(successes) / missions : 0.0;
   return report;
 }
 

@@ -38,7 +38,9 @@ BcReport BehaviourClone(PolicyNet& net, const DemoSet& demos, const TrainConfig&
 
 struct DaggerReport {
   std::int64_t samples = 0;    ///< states labelled this round
-  double success_rate = 0.0;   ///< of the missions flown this round
+  std::int64_t missions = 0;   ///< UAV missions flown this round
+  std::int64_t successes = 0;  ///< of them, successful
+  double success_rate() const { return missions > 0 ? double(successes) / missions : 0.0; }
 };
 
 /// One DAgger round: flies episodes [first, first + count) of `seed` with the policy's mean

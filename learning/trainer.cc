@@ -945,7 +945,7 @@ struct LocalTrainer::Impl {
                                              : DaggerRound(*w.model, net, w.expert, w.seed, first,
                                                            config.dagger_episodes, beta, &rng, &data);
         report.agent_steps += d.samples;
-        success += d.success_rate;
+        success += d.success_rate();
         ++flown;
       }
       const std::size_t n = data.size() - before, e = data.obs.entities.size() - entities;
@@ -977,16 +977,13 @@ struct LocalTrainer::Impl {
   // own starts), so the student is labelled in the densities it will be trained and judged in.
   DaggerReport DaggerRoundInDrawnWorlds(const TrainWorld& w, std::int64_t first, double beta) {
     DaggerReport all;
-    double successes = 0.0;
-    int missions = 0;
     for (std::int64_t episode = first; episode < first + config.dagger_episodes; ++episode) {
       const core::Model world = RolloutWorld(*w.model, w.seed, episode, /*start_radius=*/0.0);
       const DaggerReport d = DaggerRound(world, net, w.expert, w.seed, episode, 1, beta, &rng, &data);
       all.samples += d.samples;
-      successes += d.success_rate * world.config().num_uavs;
-      missions += world.config().num_uavs;
+      all.missions += d.missions;
+      all.successes += d.successes;
     }
-    all.success_rate = missions > 0 ? successes / missions : 0.0;
     return all;
   }
 
