@@ -1281,23 +1281,24 @@ int LocalTrainer::iteration() const { return impl_->st.iteration; }
 std::int64_t LocalTrainer::env_steps() const { return impl_->st.env_steps; }
 std::int64_t LocalTrainer::agent_steps() const { return impl_->st.agent_steps; }
 
+void CheckDrawnWorldsFit(const TrainConfig& config, const core::Model& model) {
+  if (config.uavs_max <= 0 && config.nces_max < 0) return;
+  core::ScenarioConfig largest = model.config();
+  if (config.uavs_max > 0) largest.num_uavs = config.uavs_max;
+  if (config.nces_max >= 0) largest.num_nces = config.nces_max;
+  try {
+    core::Model check(std::move(largest), model.structure());
+  } catch (const io::ConfigError& e) {
+    throw io::ConfigError(std::string("uavs_max/nces_max: ") + e.what());
+  }
+}
+
 TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
   if (request.env_steps <= 0) {
     throw io::ConfigError("--steps: value " + std::to_string(request.env_steps) + " must be > 0");
   }
   const core::Model model = core::Model::Load(request.scenario);
-  if (config.uavs_max > 0 || config.nces_max >= 0) {
-    // The largest world drawn must be one the vertiport holds (pads, region-A points): say so
-    // now, not at the episode that first draws it.
-    core::ScenarioConfig largest = model.config();
-    if (config.uavs_max > 0) largest.num_uavs = config.uavs_max;
-    if (config.nces_max >= 0) largest.num_nces = config.nces_max;
-    try {
-      core::Model check(std::move(largest), model.structure());
-    } catch (const io::ConfigError& e) {
-      throw io::ConfigError(std::string("uavs_max/nces_max: ") + e.what());
-    }
-  }
+  CheckDrawnWorldsFit(config, model);
   // A fresh run must not mix its curve, policy and checkpoints with another run's.
   io::PrepareRunDirectory(request.out_dir, request.resume, request.force,
                           {"checkpoint.json", "checkpoints", "checkpoint", "checkpoint.tmp",

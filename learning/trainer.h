@@ -119,6 +119,11 @@ struct TrainConfig {
 /// Reads a training config file; unknown keys and bad values throw io::ConfigError.
 TrainConfig LoadTrainConfig(const std::string& path);
 
+/// Throws io::ConfigError ("uavs_max/nces_max: ...") if the largest world that `config` draws
+/// (uavs_max, nces_max) is not one `model`'s vertiport holds (pads, region-A points): checked
+/// before training, not at the episode that first draws it. No-op without drawn worlds.
+void CheckDrawnWorldsFit(const TrainConfig& config, const core::Model& model);
+
 struct TrainRequest {
   std::string scenario;
   std::int64_t env_steps = 1000000;  ///< stop after this many environment steps

@@ -425,6 +425,11 @@ void Prepare(const Federation& f, const FederationRequest& request, const ranks:
     } catch (const io::ConfigError& e) {
       throw io::ConfigError(f.file + ": clients." + c.name + ".scenario: " + e.what());
     }
+    try {
+      learning::CheckDrawnWorldsFit(config, *worlds.back());
+    } catch (const io::ConfigError& e) {
+      throw io::ConfigError(f.train_config + " with " + f.file + ": clients." + c.name + ".scenario: " + e.what());
+    }
     const bool dagger = f.local_training == Federation::LocalTraining::kDagger;
     if ((config.dagger_rounds > 0 || dagger) && c.expert.empty()) {
       throw io::ConfigError(f.file + ": clients." + c.name + ".expert: needed for " +

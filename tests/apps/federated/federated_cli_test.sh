@@ -176,6 +176,12 @@ expect2 "--only unknown" "--only: value 'z'" --federated "$work/ppo.yaml" --only
 expect2 "--scenario with --federated" "--scenario: given with --federated" --federated "$work/ppo.yaml" --scenario x --out "$work/x6"
 expect2 "not empty" "directory is not empty" --federated "$work/ppo.yaml" --out "$work/ppo-full"
 expect2 "--rounds without --federated" "--rounds: needs --federated" --algo dream --scenario "$work/world_a.yaml" --steps 10 --rounds 2 --out "$work/x7"
+# A drawn world the vertiport cannot hold (8 pads) is refused before any round, naming the client.
+{ cat "$work/train.yaml"; printf 'uavs_min: 2\nuavs_max: 9\n'; } >"$work/train_big.yaml"
+sed "s#$work/train.yaml#$work/train_big.yaml#" "$work/ppo.yaml" >"$work/bad5.yaml"
+expect2 "drawn worlds too large" "bad5.yaml: clients.a.scenario: uavs_max/nces_max: scenario 'a': uav.count: value 9" \
+  --federated "$work/bad5.yaml" --out "$work/x8"
+[ -e "$work/x8/federated_log.csv" ] && fail "drawn worlds too large: a log was written"
 echo "garbage" >"$work/ppo-full/federation.json"
 expect2 "corrupt manifest" "federation.json: manifest: malformed" --federated "$work/ppo.yaml" --resume --out "$work/ppo-full"
 
