@@ -1,10 +1,10 @@
 # Training config of the federation experiment (data/federated/three_vertiports.yaml): the
-# DREAM architecture of data/train/dream.yaml, learning by DAgger rounds with each vertiport's
+# DREAM architecture of data/train/dream_potential.yaml, learning by DAgger rounds with each vertiport's
 # `potential` expert (local_training: dagger). Round 1 flies the expert (beta 1), then the
 # policy takes over, the expert's action taken with probability halved every round.
 algo: dream
 pooling: mean
-sensing_range: 1.5          # as data/train/dream.yaml
+sensing_range: 1.5          # as data/train/dream_potential.yaml
 init_log_std: -2.0
 bc_minibatch: 512
 bc_learning_rate: 0.001

@@ -1,35 +1,40 @@
-# Training recipe of the shipped NNO policy (data/policies/nno.pt); README "Shipped policies".
-# Table I values where the paper gives them; departures are marked [2-core] and explained there.
+# The shipped NNO (data/policies/nno.pt, and nno_density.pt from the same run): data/train/dream.yaml
+# with the NNO encoder (its k = 5 slots: beyond 5 observed entities the farthest are left out),
+# from `--init data/policies/nno_potential.pt` with `--expert potential --expert-safety cbf`.
 algo: nno
-nno_k: 5                    # nearest entities kept (SPEC [choice])
-sensing_range: 1.5          # m [2-core]: fewer, nearer entities per UAV (paper/SPEC default 3 m)
-init_log_std: -2.0          # std 0.14 m/s^2 after cloning, so PPO explores near the expert
-episodes_per_iteration: 8
+nno_k: 5
+sensing_range: 1.5
+init_log_std: -2.0          # std 0.14 m/s^2: explore near the policy
+log_std_min: -3.0
+log_std_max: -1.0
+episodes_per_iteration: 16  # 96 missions per rollout: less noisy advantages near 97 % success
 epochs: 4
-minibatch: 256              # [2-core] Table I: 64
-learning_rate: 0.0001
-adam_beta1: 0.9
-adam_beta2: 0.999
+minibatch: 512              # [2-core] Table I: 64
+learning_rate: 0.00005      # [PPO] 20x below the from-scratch rate (1e-3)
+lr_schedule: linear
+lr_final_fraction: 0.1
 gamma: 0.99
 gae_lambda: 0.95
 clip: 0.2
-entropy_coef: 0.01
+entropy_coef: 0.0           # [PPO] Table I 0.01: no push to widen the noise of a trained policy
 value_coef: 0.5
 max_grad_norm: 0.5
-reward_scale: 0.01
+reward_scale: 1.0
+normalize_returns: true
+bootstrap_timeouts: true
+target_kl: 0.01
+critic_warmup_iterations: 10  # the value head learns the new reward before the actor moves
+freeze_normalizer: true     # the input statistics the actor was fitted to (DAgger and PPO)
 threads: 1
-checkpoint_every: 1
-snapshot_every: 5          # policy snapshots for selection on validation episodes (seed 2)
-bc_epochs: 20
-bc_minibatch: 512
-bc_learning_rate: 0.001
-dagger_rounds: 6            # then DAgger with the potential expert (--expert potential)
+checkpoint_every: 5
+snapshot_every: 10
+uavs_min: 4
+uavs_max: 8
+nces_min: 0
+nces_max: 16
+dagger_rounds: 6            # labelled by the expert in the drawn worlds, before PPO (beta halved per round)
 dagger_episodes: 40
 dagger_epochs: 6
 dagger_beta: 0.5
-critic_warmup_iterations: 5
-freeze_normalizer: true     # statistics of the expert's states, fixed after cloning
-# PPO knobs added after this policy was trained, set to what it was trained with:
-normalize_returns: false
-bootstrap_timeouts: false
-target_kl: 0
+bc_minibatch: 512           # the refit after each DAgger round
+bc_learning_rate: 0.001

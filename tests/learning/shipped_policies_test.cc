@@ -39,7 +39,9 @@ INSTANTIATE_TEST_SUITE_P(Policies, ShippedPolicyTest,
                          ::testing::Values("dream:data/policies/dream.pt", "nno:data/policies/nno.pt",
                                            "dream:data/policies/dream_finetuned.pt",
                                            "dream:data/policies/dream_density.pt",
-                                           "nno:data/policies/nno_density.pt"));
+                                           "nno:data/policies/nno_density.pt",
+                                           "dream:data/policies/dream_potential.pt",
+                                           "nno:data/policies/nno_potential.pt"));
 
 // The from-scratch policies (README "PPO from scratch"): DREAM scores 92.0 % on 100 episodes
 // and 27 of these 30 missions (the one shipped before: 90.7 % and 29), so its floor is 22.

@@ -1,7 +1,8 @@
 // The layer in closed loop: on fixed seeds, paired with the same episodes flown without it, the
 // layer must lower the collisions of `straight` (no avoidance of its own, paper scenario) and of
-// the shipped DREAM policy (with the policy's 1.5 m sensing, in a dense world where it collides
-// often) by the margins stated below. Measured when the margins were set (seed 11):
+// DREAM's DAgger student of `potential` (dream_potential.pt, shipped as dream.pt when the margins
+// were set; with the policy's 1.5 m sensing, in a dense world where it collides often) by the
+// margins stated below. Measured when the margins were set (seed 11):
 //   straight, 20 episodes:        none 62, ipopt 62, ipopt braking 4, cbf 0 collisions / 120
 //   DREAM dense, 40 episodes:     none 31, ipopt 30, ipopt braking 7, cbf 0 / 320
 // The paper's constraint alone (ipopt, b = 0) moves the next position by at most
@@ -87,9 +88,9 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(Case{"straight", "ipopt", false, 20, 0},
                       Case{"straight", "ipopt,braking_decel=0.5", false, 20, 40},
                       Case{"straight", "cbf", false, 20, 40},
-                      Case{"dream:data/policies/dream.pt", "ipopt", true, 40, 0},
-                      Case{"dream:data/policies/dream.pt", "ipopt,braking_decel=0.5", true, 40, 15},
-                      Case{"dream:data/policies/dream.pt", "cbf", true, 40, 15}),
+                      Case{"dream:data/policies/dream_potential.pt", "ipopt", true, 40, 0},
+                      Case{"dream:data/policies/dream_potential.pt", "ipopt,braking_decel=0.5", true, 40, 15},
+                      Case{"dream:data/policies/dream_potential.pt", "cbf", true, 40, 15}),
     [](const ::testing::TestParamInfo<Case>& info) {
       std::string name = std::string(info.param.dense ? "DreamDense_" : "Straight_") +
                          info.param.safety;

@@ -1,4 +1,4 @@
-# Training recipe of the shipped DREAM policy (data/policies/dream.pt); README "Shipped policies".
+# The recipe of data/policies/dream_potential.pt (data/train/dream_potential.yaml, shipped as dream.pt before).
 # Table I values where the paper gives them; departures are marked [2-core] and explained there.
 algo: dream
 pooling: mean

@@ -1,4 +1,4 @@
-# Training recipe of the shipped NNO policy (data/policies/nno.pt); README "Shipped policies".
+# The recipe of data/policies/nno_potential.pt (data/train/nno_potential.yaml, shipped as nno.pt before).
 # Table I values where the paper gives them; departures are marked [2-core] and explained there.
 algo: nno
 nno_k: 5                    # nearest entities kept (SPEC [choice])

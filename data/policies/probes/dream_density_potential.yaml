@@ -1,8 +1,14 @@
-# NNO trained for density (issue 11, section 5; README "Trained for density"), from the shipped
-# NNO (`--init data/policies/nno.pt --expert potential`): data/train/dream_density.yaml with the
-# NNO encoder (its k = 5 slots: beyond 5 observed entities the farthest are left out).
-algo: nno
-nno_k: 5
+# Shipped as dream_density.pt before (issue 11, section 5; README "Trained for density"), from
+# DREAM's DAgger student of `potential` (`--init data/policies/dream_potential.pt --expert
+# potential`): 6 DAgger rounds with the potential expert in drawn worlds, then PPO fine-tuning in
+# drawn worlds. Every DAgger and rollout episode
+# draws its world, 4-8 UAVs and 0-16 NCEs, so the DeepSet sees the set sizes of the paper's Fig. 7.
+# The PPO part is data/train/dream_finetune.yaml with a learning rate 5e-5 instead of 3e-5 (new
+# worlds). The same without DAgger: probes/dream_density_ppo_only.yaml (shipped before that).
+# Replaced by data/train/dream.yaml: the same with the expert wrapped in the CBF layer
+# (--expert-safety cbf).
+algo: dream
+pooling: mean
 sensing_range: 1.5
 init_log_std: -2.0          # std 0.14 m/s^2: explore near the policy
 log_std_min: -3.0

@@ -1,11 +1,8 @@
-# DREAM trained for density (issue 11, section 5; README "Trained for density"), from the shipped
-# DREAM (`--init data/policies/dream.pt --expert potential`): 6 DAgger rounds with the potential
-# expert in drawn worlds, then PPO fine-tuning in drawn worlds. Every DAgger and rollout episode
-# draws its world, 4-8 UAVs and 0-16 NCEs, so the DeepSet sees the set sizes of the paper's Fig. 7.
-# The PPO part is data/train/dream_finetune.yaml with a learning rate 5e-5 instead of 3e-5 (new
-# worlds). The same without DAgger: probes/dream_density_ppo_only.yaml (shipped before).
-algo: dream
-pooling: mean
+# Shipped as nno_density.pt before (issue 11, section 5), from NNO's DAgger student of `potential`
+# (`--init data/policies/nno_potential.pt --expert potential`): probes/dream_density_potential.yaml
+# with the NNO encoder (its k = 5 slots: beyond 5 observed entities the farthest are left out).
+algo: nno
+nno_k: 5
 sensing_range: 1.5
 init_log_std: -2.0          # std 0.14 m/s^2: explore near the policy
 log_std_min: -3.0
