@@ -30,9 +30,12 @@ for c in "${clients[@]}"; do train "alone_$c" --only "$c"; done
 
 mkdir -p "$out/eval"
 echo "policy,world,missions,success,collision,timeout" >"$out/results.csv"
-# The shipped DREAM (trained on the paper's world) and the clients' expert for reference.
-for run in fedavg central "${clients[@]/#/alone_}" shipped_dream potential; do
+# For reference: DREAM's DAgger student of `potential` (trained on the paper's world alone, as
+# each client is on its own), the shipped DREAM (drawn worlds, CBF-wrapped expert) and the
+# clients' expert.
+for run in fedavg central "${clients[@]/#/alone_}" dream_potential shipped_dream potential; do
   controller="dream:$out/$run/policy.pt"
+  [ "$run" = dream_potential ] && controller=dream:data/policies/dream_potential.pt
   [ "$run" = shipped_dream ] && controller=dream:data/policies/dream.pt
   [ "$run" = potential ] && controller=potential
   for world in "${clients[@]}" held_out; do

@@ -24,6 +24,8 @@ controllers:
   # without the presence flag (shipped before); in the world frame (canonical_frame off) at 4e6 and at 2e6 steps (shipped
   # before); the same recipes with a 5e6-step budget and the learning rate annealed over all
   # of it; and the earlier recipes (Table I's entropy 0.01, learning rate 3e-4) at 5e6 and 2e6.
+  - {controller: "dream:../policies/probes/dream_dagger_cbf.pt", sweeps: false}  # the runs of dream.pt / nno.pt after DAgger, before PPO moved the actor
+  - {controller: "nno:../policies/probes/nno_dagger_cbf.pt", sweeps: false}
   - {controller: "dream:../policies/probes/dream_density_ppo_only.pt", sweeps: false}  # density without DAgger
   - {controller: "dream:../policies/probes/dream_scratch_4M.pt", sweeps: false}
   - {controller: "nno:../policies/probes/nno_scratch_4M.pt", sweeps: false}
