@@ -6,6 +6,9 @@
 #include "learning/policy_file.h"
 
 #include <dlfcn.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include <algorithm>
 #include <cmath>
@@ -278,6 +281,19 @@ void SetComputeThreads(int threads) {
   // Looked up at run time: Debian's BLAS alternative may be another library.
   using SetThreads = void (*)(int);
   if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(threads);
+#ifdef __GLIBC__
+  // Every minibatch frees and reallocates the same activation and gradient buffers (0.1-2 MB
+  // each). glibc hands blocks that large back to the kernel (mmap, heap trimming), so each
+  // minibatch page-faults them in again: DREAM's PPO update ran 3-4x slower for it
+  // (learning_bench BM_PpoUpdate). Keeping freed memory in the heap avoids that; 32 MB is the
+  // largest mmap threshold glibc accepts.
+  static const bool tuned = [] {
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+    return true;
+  }();
+  (void)tuned;
+#endif
 }
 
 torch::Tensor GaussianLogProb(const torch::Tensor& u, const torch::Tensor& mean,

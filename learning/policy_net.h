@@ -107,6 +107,8 @@ void LoadPolicyState(const std::string& where, const std::string& bytes, PolicyN
 /// Sets LibTorch's intra-op threads and, when the BLAS is OpenBLAS, its own thread count: an
 /// OpenBLAS that keeps one thread per core splits some products differently, so the same seed
 /// would give other bits in one process than under mpirun (which binds a rank to one core).
+/// Also (once per process, glibc) keeps freed buffers in the heap instead of returning them to
+/// the kernel, so a training step does not page-fault its tensors in again.
 void SetComputeThreads(int threads);
 
 /// Diagonal Gaussian log-density of u under N(mean, exp(log_std)^2), summed over the 3 axes.
