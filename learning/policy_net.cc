@@ -219,8 +219,9 @@ torch::Tensor PolicyNetImpl::NormEntities(const torch::Tensor& entities) const {
   return ((entities - mean) / std).clamp(-kClip, kClip);
 }
 
-torch::Tensor PolicyNetImpl::Embed(const ObsBatch& batch) {
-  const torch::Tensor ego = NormEgo(batch.ego);
+torch::Tensor PolicyNetImpl::Embed(const ObsBatch& batch) { return Pool(batch, NormEgo(batch.ego)); }
+
+torch::Tensor PolicyNetImpl::Pool(const ObsBatch& batch, const torch::Tensor& ego) {
   const std::int64_t b = batch.size();
   const torch::Tensor ent = NormEntities(batch.entities);
   const torch::Tensor own = ego.index_select(0, batch.entity_agent).slice(1, 3, 3 + kOwnState);
@@ -244,7 +245,7 @@ torch::Tensor PolicyNetImpl::Embed(const ObsBatch& batch) {
 
 torch::Tensor PolicyNetImpl::Features(const ObsBatch& batch) {
   const torch::Tensor ego = NormEgo(batch.ego);
-  if (config_.encoder == EncoderKind::kDeepSet) return torch::cat({ego, Embed(batch)}, 1);
+  if (config_.encoder == EncoderKind::kDeepSet) return torch::cat({ego, Pool(batch, ego)}, 1);
   // NNO: slot j of agent a holds its j-th nearest entity (entities arrive nearest first).
   const std::int64_t b = batch.size();
   const int k = config_.nno_k;

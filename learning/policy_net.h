@@ -79,6 +79,9 @@ class PolicyNetImpl : public torch::nn::Module {
   torch::Tensor NormEgo(const torch::Tensor& ego) const;
   torch::Tensor NormEntities(const torch::Tensor& entities) const;
   torch::Tensor Features(const ObsBatch& batch);  // head input
+  // The DeepSet's pooled embedding given the batch's normalised ego features (shared with the
+  // head input, so they are normalised once per forward).
+  torch::Tensor Pool(const ObsBatch& batch, const torch::Tensor& ego);
   /// The batch in the destination's quadrant frame, and each agent's quadrant (B, int64: the
   /// world frame is the canonical one rotated by quadrant x 90 degrees).
   std::pair<ObsBatch, torch::Tensor> ToCanonical(const ObsBatch& batch) const;
