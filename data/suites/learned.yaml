@@ -19,7 +19,7 @@ controllers:
   - {controller: "dream:../policies/dream_scratch.pt"}
   - {controller: "nno:../policies/nno_scratch.pt"}
   # Probes (data/policies/probes/), base cell only: the shipped recipes at 4e6 steps (shipped
-  # before), DREAM's other seeds at 8e6 (seeds 1 and 31 stopped near 6e6); the shipped recipes with the other
+  # before), DREAM's other seeds at 8e6; the shipped recipes with the other
   # training seeds (DREAM seed 11 at 4e6 was shipped before those); with the paper's 3 m sensing range; NNO
   # without the presence flag (shipped before); in the world frame (canonical_frame off) at 4e6 and at 2e6 steps (shipped
   # before); the same recipes with a 5e6-step budget and the learning rate annealed over all
@@ -30,8 +30,8 @@ controllers:
   - {controller: "dream:../policies/probes/dream_scratch_4M.pt", sweeps: false}
   - {controller: "nno:../policies/probes/nno_scratch_4M.pt", sweeps: false}
   - {controller: "dream:../policies/probes/dream_scratch_seed11_8M.pt", sweeps: false}
-  - {controller: "dream:../policies/probes/dream_scratch_seed1_6M.pt", sweeps: false}
-  - {controller: "dream:../policies/probes/dream_scratch_seed31_6M.pt", sweeps: false}
+  - {controller: "dream:../policies/probes/dream_scratch_seed1_8M.pt", sweeps: false}
+  - {controller: "dream:../policies/probes/dream_scratch_seed31_8M.pt", sweeps: false}
   - {controller: "dream:../policies/probes/dream_scratch_seed1.pt", sweeps: false}
   - {controller: "dream:../policies/probes/dream_scratch_seed11.pt", sweeps: false}
   - {controller: "dream:../policies/probes/dream_scratch_seed31.pt", sweeps: false}
