@@ -52,6 +52,10 @@ struct Rollout {
   std::size_t size() const { return logp.size(); }
 };
 
+/// Appends `part`, collected on its own (its sample indices start at 0), to `into`: samples,
+/// observations and episode counts, with `next` moved by the samples already in `into`.
+void AppendRollout(const Rollout& part, Rollout* into);
+
 /// Running mean and variance of a scalar stream (Chan et al.'s parallel merge), for scaling
 /// rewards by the spread of the discounted return (SB3's VecNormalize, CleanRL's
 /// NormalizeReward).

@@ -214,6 +214,34 @@ void Reevaluate(PolicyNet& net, int shards, Rollout* r) {
 
 }  // namespace
 
+void AppendRollout(const Rollout& part, Rollout* into) {
+  const int base = static_cast<int>(into->size());
+  core::Observation& obs = into->obs;
+  if (obs.entity_offset.empty()) obs.Clear();
+  const int entity_base = obs.entity_offset.back();
+  obs.num_agents += part.obs.num_agents;
+  obs.agent_uav.insert(obs.agent_uav.end(), part.obs.agent_uav.begin(), part.obs.agent_uav.end());
+  obs.ego.insert(obs.ego.end(), part.obs.ego.begin(), part.obs.ego.end());
+  for (std::size_t a = 1; a < part.obs.entity_offset.size(); ++a) {
+    obs.entity_offset.push_back(entity_base + part.obs.entity_offset[a]);
+  }
+  obs.entities.insert(obs.entities.end(), part.obs.entities.begin(), part.obs.entities.end());
+  auto append = [](auto& to, const auto& from) { to.insert(to.end(), from.begin(), from.end()); };
+  append(into->actions, part.actions);
+  append(into->logp, part.logp);
+  append(into->value, part.value);
+  append(into->reward, part.reward);
+  append(into->done, part.done);
+  append(into->bootstrap, part.bootstrap);
+  append(into->episode_reward, part.episode_reward);
+  for (int next : part.next) into->next.push_back(next < 0 ? next : base + next);
+  into->missions += part.missions;
+  into->successes += part.successes;
+  into->collisions += part.collisions;
+  into->timeouts += part.timeouts;
+  into->env_steps += part.env_steps;
+}
+
 void ComputeGae(const std::vector<float>& reward, const std::vector<float>& value,
                 const std::vector<std::uint8_t>& done, const std::vector<int>& next, double gamma,
                 double lambda, std::vector<float>* advantage, std::vector<float>* returns,
@@ -1015,21 +1043,56 @@ struct LocalTrainer::Impl {
                                                                          config.episodes_per_iteration))
                                          : 0;
     auto episode_radius = [&](int k) { return k < near ? config.curriculum_full_radius : start_radius; };
-    for (const TrainWorld& w : worlds) {
-      const std::size_t samples = r->size(), entities = r->obs.entities.size();
+    // Episodes [begin, end) of world w into *out, their action noise from *noise.
+    auto collect = [&](const TrainWorld& w, int begin, int end, int shards, core::Rng* noise,
+                       Rollout* out, PhaseTimes* times) {
       if (!drawn) {
         // One VectorEnv per start distribution (at most two).
-        for (int k = 0; k < config.episodes_per_iteration;) {
-          const int count = k < near ? near : config.episodes_per_iteration - k;
+        for (int k = begin; k < end;) {
+          const int count = k < near ? std::min(near, end) - k : end - k;
           CollectRollout(RolloutWorld(*w.model, w.seed, first + k, episode_radius(k)), net, w.seed,
-                         first + k, count, config.threads, &rng, r, &phase_times);
+                         first + k, count, shards, noise, out, times);
           k += count;
         }
       } else {
         // Each episode its own world: its own counts, so one episode per VectorEnv.
-        for (int k = 0; k < config.episodes_per_iteration; ++k) {
+        for (int k = begin; k < end; ++k) {
           CollectRollout(RolloutWorld(*w.model, w.seed, first + k, episode_radius(k)), net, w.seed,
-                         first + k, 1, config.threads, &rng, r, &phase_times);
+                         first + k, 1, shards, noise, out, times);
+        }
+      }
+    };
+    // With several threads the episodes are split into contiguous parts flown side by side,
+    // each with action noise of its own generator (seeded from the trainer's, so a resume
+    // replays it) and merged in episode order: a rollout step of ~100 agents is too small to
+    // split one forward pass over cores, whole environments are not.
+    const ShardPlan parts(config.episodes_per_iteration, config.threads);
+    for (const TrainWorld& w : worlds) {
+      const std::size_t samples = r->size(), entities = r->obs.entities.size();
+      if (parts.count() == 1) {
+        collect(w, 0, config.episodes_per_iteration, config.threads, &rng, r, &phase_times);
+      } else {
+        std::vector<core::Rng> noise;
+        for (int p = 0; p < parts.count(); ++p) noise.emplace_back(rng.NextU64());
+        std::vector<Rollout> part(parts.count());
+        std::vector<PhaseTimes> part_times(parts.count());
+        const Clock::time_point start = Clock::now();
+        RunShards(parts.count(), [&](int p) {
+          collect(w, static_cast<int>(parts.begin(p)), static_cast<int>(parts.end(p)), 1, &noise[p],
+                  &part[p], &part_times[p]);
+        });
+        // The threads' phase times overlap: the wall time is shared out in their proportions.
+        const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+        double busy = 0.0;
+        for (const PhaseTimes& t : part_times) busy += t.simulate + t.observe + t.infer;
+        const double scale = busy > 0.0 ? wall / busy : 0.0;
+        for (int p = 0; p < parts.count(); ++p) {
+          AppendRollout(part[p], r);
+          phase_times.simulate += scale * part_times[p].simulate;
+          phase_times.observe += scale * part_times[p].observe;
+          phase_times.infer += scale * part_times[p].infer;
+          phase_times.agents += part_times[p].agents;
+          phase_times.entities += part_times[p].entities;
         }
       }
       if (experience_bytes) {

@@ -48,6 +48,48 @@ TEST(GaeTest, AChainCutByTheHorizonIsBootstrapped) {
   EXPECT_NEAR(adv[1], 0.5, 1e-6);
 }
 
+// A rollout flown in two parts and appended equals the two as one: chains keep pointing at
+// their own samples, each agent row keeps its entities.
+TEST(AppendRolloutTest, ChainsAndEntitiesFollowTheirSamples) {
+  auto part = [](float tag, int entities_of_first) {
+    Rollout r;
+    r.obs.Clear();
+    for (int a = 0; a < 2; ++a) {
+      ++r.obs.num_agents;
+      r.obs.agent_uav.push_back(a);
+      r.obs.ego.insert(r.obs.ego.end(), core::kEgoFeatures, tag + a);
+      const int n = a == 0 ? entities_of_first : 1;
+      r.obs.entities.insert(r.obs.entities.end(), n * core::kEntityFeatures, tag + a);
+      r.obs.entity_offset.push_back(r.obs.entity_offset.back() + n);
+      r.actions.insert(r.actions.end(), 3, tag);
+      r.logp.push_back(tag);
+      r.value.push_back(tag);
+      r.reward.push_back(tag);
+      r.done.push_back(a);
+      r.bootstrap.push_back(0.0f);
+    }
+    r.next = {1, -1};
+    r.episode_reward = {tag};
+    r.missions = 2, r.successes = 1, r.env_steps = 5;
+    return r;
+  };
+  Rollout all;
+  AppendRollout(part(10.0f, 2), &all);
+  AppendRollout(part(20.0f, 0), &all);
+  ASSERT_EQ(all.size(), 4u);
+  EXPECT_EQ(all.next, (std::vector<int>{1, -1, 3, -1}));
+  EXPECT_EQ(all.obs.num_agents, 4);
+  EXPECT_EQ(all.obs.entity_offset, (std::vector<int>{0, 2, 3, 3, 4}));
+  EXPECT_EQ(*all.obs.entity(1, 0), 11.0f);
+  EXPECT_EQ(*all.obs.entity(3, 0), 21.0f);
+  EXPECT_EQ(*all.obs.ego_of(2), 20.0f);
+  EXPECT_EQ(all.episode_reward, (std::vector<double>{10.0, 20.0}));
+  EXPECT_EQ(all.missions, 4);
+  EXPECT_EQ(all.successes, 2);
+  EXPECT_EQ(all.env_steps, 10);
+  EXPECT_EQ(all.actions.size(), 12u);
+}
+
 TEST(RewardScalingTest, RunningMomentsMergeLikeOneBatch) {
   RunningMoments split, whole;
   split.Add({1, 2, 3});

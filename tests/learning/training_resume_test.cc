@@ -32,8 +32,13 @@ std::vector<std::string> CurveWithoutWallTime(const std::string& path) {
   return rows;
 }
 
-TEST(TrainingResumeTest, ResumeAfterCloningDaggerAndPpoEqualsAnUninterruptedRun) {
-  const fs::path dir = fs::temp_directory_path() / ("vp_resume_all_phases." + std::to_string(::getpid()));
+// With 2 threads each PPO rollout is flown in two parts side by side, each with its own noise
+// generator: those must carry over the resume too.
+class TrainingResumeTest : public ::testing::TestWithParam<int> {};
+
+TEST_P(TrainingResumeTest, ResumeAfterCloningDaggerAndPpoEqualsAnUninterruptedRun) {
+  const fs::path dir = fs::temp_directory_path() /
+                       ("vp_resume_all_phases." + std::to_string(::getpid()) + "." + std::to_string(GetParam()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string scenario = (dir / "two.yaml").string();
@@ -49,7 +54,7 @@ TEST(TrainingResumeTest, ResumeAfterCloningDaggerAndPpoEqualsAnUninterruptedRun)
   config.episodes_per_iteration = 4;
   config.epochs = 3;
   config.minibatch = 64;
-  config.threads = 1;
+  config.threads = GetParam();
   config.bc_epochs = 2;
   config.dagger_rounds = 1;
   config.dagger_episodes = 2;
@@ -125,6 +130,8 @@ TEST(TrainingResumeTest, ResumeAfterCloningDaggerAndPpoEqualsAnUninterruptedRun)
             CurveWithoutWallTime(straight.out_dir + "/learning_curve.csv"));
   fs::remove_all(dir);
 }
+
+INSTANTIATE_TEST_SUITE_P(Threads, TrainingResumeTest, ::testing::Values(1, 2));
 
 // DAgger rounds under uavs_max/nces_max label states of the drawn worlds: drawing the
 // scenario's own counts changes nothing, drawing one UAV labels one UAV's states, and drawing
