@@ -2,6 +2,7 @@
 
 #include "core/demonstrations.h"
 #include "learning/data_parallel.h"
+#include "learning/policy_inference.h"
 
 #include <chrono>
 #include <numeric>
@@ -69,6 +70,8 @@ DaggerReport DaggerRound(const core::Model& model, PolicyNet& net, core::Control
   options.sensing_range = net->config().sensing_range;
   std::vector<core::Vec3> labels(num_uavs), actions(num_uavs);
   core::StepResult result;
+  PolicyInference policy(net);
+  std::vector<float> mean, value;
   for (std::int64_t episode = first; episode < first + count; ++episode) {
     core::EpisodeState state;
     core::ResetEpisode(model, seed, episode, &state);
@@ -82,8 +85,8 @@ DaggerReport DaggerRound(const core::Model& model, PolicyNet& net, core::Control
       }
       std::vector<int> rows(data->obs.num_agents - base);
       std::iota(rows.begin(), rows.end(), base);
-      const torch::Tensor mean = net->Forward(MakeBatch(data->obs, rows)).first.contiguous();
-      const float* m = mean.data_ptr<float>();
+      policy.Forward(data->obs, rows, &mean, &value);
+      const float* m = mean.data();
       for (std::size_t r = 0; r < rows.size(); ++r) {
         const int i = data->obs.agent_uav[rows[r]];
         core::Vec3 label = labels[i];

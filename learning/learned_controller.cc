@@ -1,5 +1,6 @@
 #include "learning/learned_controller.h"
 
+#include "learning/policy_inference.h"
 #include "learning/policy_net.h"
 
 #include <nlohmann/json.hpp>
@@ -7,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numeric>
 #include <sstream>
 
 namespace vp::learning {
@@ -14,7 +16,8 @@ namespace {
 
 class LearnedController : public core::Controller {
  public:
-  LearnedController(std::string name, PolicyNet net) : name_(std::move(name)), net_(std::move(net)) {
+  LearnedController(std::string name, PolicyNet net)
+      : name_(std::move(name)), net_(std::move(net)), policy_(net_) {
     net_->eval();
     options_.sensing_range = net_->config().sensing_range;
   }
@@ -41,9 +44,10 @@ class LearnedController : public core::Controller {
       if (state.uavs[i].active()) core::AppendAgentObservation(model, state, i, &obs_, options_);
     }
     if (obs_.num_agents == 0) return;
-    torch::NoGradGuard no_grad;
-    const torch::Tensor mean = net_->Forward(MakeBatch(obs_)).first.contiguous();
-    const float* m = mean.data_ptr<float>();
+    rows_.resize(obs_.num_agents);
+    std::iota(rows_.begin(), rows_.end(), 0);
+    policy_.Forward(obs_, rows_, &mean_, &value_);
+    const float* m = mean_.data();
     const double a_max = model.config().a_max;
     for (int a = 0; a < obs_.num_agents; ++a) {
       core::Vec3 cmd(m[3 * a], m[3 * a + 1], m[3 * a + 2]);
@@ -68,6 +72,9 @@ class LearnedController : public core::Controller {
  private:
   std::string name_;
   PolicyNet net_;
+  PolicyInference policy_;  // the net's forward pass, same bits
+  std::vector<int> rows_;
+  std::vector<float> mean_, value_;
   core::ObservationOptions options_;
   core::Observation obs_;
   std::vector<double> latencies_us_;

@@ -172,16 +172,16 @@ torch::Tensor RotateColumns(const torch::Tensor& x, const torch::Tensor& quadran
 
 }  // namespace
 
+torch::Tensor DestinationQuadrant(const torch::Tensor& dx, const torch::Tensor& dy) {
+  const torch::Tensor phi = torch::atan2(dy, dx);
+  return torch::remainder(torch::floor((phi + (M_PI / 4 + 1e-3)) / (M_PI / 2)), 4.0).to(torch::kInt64);
+}
+
 std::pair<ObsBatch, torch::Tensor> PolicyNetImpl::ToCanonical(const ObsBatch& batch) const {
   namespace ef = core::entity_feature;
-  // The destination is ego[0..2] + ego[3..5]. Its quadrant q: azimuth in [-45, 45) + q x 90
-  // degrees, with a tolerance (1e-3 rad) so that destinations on a diagonal (region A's
-  // corner points) stay in one quadrant for the whole flight despite rounding.
-  const torch::Tensor dx = batch.ego.select(1, 0) + batch.ego.select(1, 3);
-  const torch::Tensor dy = batch.ego.select(1, 1) + batch.ego.select(1, 4);
-  const torch::Tensor phi = torch::atan2(dy, dx);
-  const torch::Tensor quadrant =
-      torch::remainder(torch::floor((phi + (M_PI / 4 + 1e-3)) / (M_PI / 2)), 4.0).to(torch::kInt64);
+  // The destination is ego[0..2] + ego[3..5].
+  const torch::Tensor quadrant = DestinationQuadrant(batch.ego.select(1, 0) + batch.ego.select(1, 3),
+                                                     batch.ego.select(1, 1) + batch.ego.select(1, 4));
   ObsBatch out = batch;
   out.ego = RotateColumns(batch.ego, quadrant, -1, {0, 3, 6});
   if (batch.entities.size(0) > 0) {

@@ -58,6 +58,14 @@ struct ObsBatch {
 /// Builds an ObsBatch from agent rows `rows` of an observation (all rows if empty).
 ObsBatch MakeBatch(const core::Observation& obs, const std::vector<int>& rows = {});
 
+/// The quadrant q (int64, 0-3) of each destination (dx, dy), relative to the world frame's
+/// origin: azimuth in [-45, 45) + q x 90 degrees, with a tolerance (1e-3 rad) so that
+/// destinations on a diagonal (region A's corner points) stay in one quadrant for the whole
+/// flight despite rounding. The canonical frame's rotation.
+torch::Tensor DestinationQuadrant(const torch::Tensor& dx, const torch::Tensor& dy);
+
+class PolicyInference;
+
 class PolicyNetImpl : public torch::nn::Module {
  public:
   explicit PolicyNetImpl(const NetConfig& config);
@@ -85,6 +93,8 @@ class PolicyNetImpl : public torch::nn::Module {
   /// The batch in the destination's quadrant frame, and each agent's quadrant (B, int64: the
   /// world frame is the canonical one rotated by quadrant x 90 degrees).
   std::pair<ObsBatch, torch::Tensor> ToCanonical(const ObsBatch& batch) const;
+
+  friend class PolicyInference;  // reads the layers and statistics it copies
 
   NetConfig config_;
   torch::nn::Sequential phi_{nullptr}, actor_{nullptr}, critic_{nullptr};

@@ -11,6 +11,7 @@
 #include "learning/behaviour_cloning.h"
 #include "learning/data_parallel.h"
 #include "learning/policy_file.h"
+#include "learning/policy_inference.h"
 #include "learning/policy_net.h"
 #include "learning/ppo.h"
 
@@ -82,9 +83,9 @@ void Project(float* a, double a_max) {
   }
 }
 
-// The net's forward pass on `rows` of `obs`, split into up to `shards` run side by side and
-// concatenated in row order. Below kMinRowsPerShard rows a part costs more in per-operation
-// overhead and thread start than it saves (measured on a rollout step of 96 agents).
+// The net's forward pass on `rows` of `obs` (a whole rollout's, re-evaluated), split into up to
+// `shards` run side by side and concatenated in row order. Below kMinRowsPerShard rows a part
+// costs more in per-operation overhead and thread start than it saves.
 constexpr std::int64_t kMinRowsPerShard = 128;
 
 std::pair<torch::Tensor, torch::Tensor> ShardedForward(PolicyNet& net, const core::Observation& obs,
@@ -103,8 +104,7 @@ std::pair<torch::Tensor, torch::Tensor> ShardedForward(PolicyNet& net, const cor
 // Plays episodes [first, first + count) of `seed` to completion with the stochastic policy,
 // side by side in a VectorEnv that stops each environment after its episode.
 void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed,
-                    std::int64_t first, int count, int shards, core::Rng* rng, Rollout* out,
-                    PhaseTimes* times) {
+                    std::int64_t first, int count, core::Rng* rng, Rollout* out, PhaseTimes* times) {
   torch::NoGradGuard no_grad;
   const int num_uavs = model.config().num_uavs;
   core::ObservationOptions obs_options;
@@ -113,6 +113,10 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
   std::vector<int> last(count * num_uavs, -1);  // latest sample of each (env, uav)
   std::vector<int> step_env;  // environment of this step's samples
   if (out->obs.entity_offset.empty()) out->obs.Clear();
+  PolicyInference policy(net);
+  const torch::Tensor std_tensor = torch::exp(net->log_std).contiguous();
+  const float* s = std_tensor.data_ptr<float>();
+  std::vector<float> mean, value;
 
   while (!env.all_done()) {
     // Observe every active agent straight into the rollout; the batch reads those rows back.
@@ -125,20 +129,17 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
     times->observe += Seconds(t, &t);
     times->agents += static_cast<std::int64_t>(rows.size());
     times->entities += out->obs.entity_offset.back() - out->obs.entity_offset[base];
-    auto [mean, value] = ShardedForward(net, out->obs, rows, shards);
-    mean = mean.contiguous();
-    const torch::Tensor std = torch::exp(net->log_std).contiguous();
-    const float* m = mean.data_ptr<float>();
-    const torch::Tensor values = value.contiguous();
-    const float* v = values.data_ptr<float>();
-    const float* s = std.data_ptr<float>();
+    policy.Forward(out->obs, rows, &mean, &value);
     std::vector<float> u(3 * step_env.size());
     for (std::size_t r = 0; r < step_env.size(); ++r) {
-      for (int d = 0; d < 3; ++d) u[3 * r + d] = m[3 * r + d] + s[d] * static_cast<float>(rng->Normal());
+      for (int d = 0; d < 3; ++d) u[3 * r + d] = mean[3 * r + d] + s[d] * static_cast<float>(rng->Normal());
     }
-    const torch::Tensor ut = torch::from_blob(u.data(), {static_cast<std::int64_t>(step_env.size()), 3});
-    const torch::Tensor logp = GaussianLogProb(ut, mean, net->log_std).contiguous();
+    const auto b = static_cast<std::int64_t>(step_env.size());
+    const torch::Tensor logp = GaussianLogProb(torch::from_blob(u.data(), {b, 3}),
+                                               torch::from_blob(mean.data(), {b, 3}), net->log_std)
+                                   .contiguous();
     const float* lp = logp.data_ptr<float>();
+    const float* v = value.data();
 
     for (std::size_t r = 0; r < step_env.size(); ++r) {
       const int e = step_env[r], i = out->obs.agent_uav[base + r];
@@ -178,8 +179,10 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
     }
   }
   if (!cut.empty()) {
-    const torch::Tensor v = net->Forward(MakeBatch(final_obs)).second.contiguous();
-    for (std::size_t k = 0; k < cut.size(); ++k) out->bootstrap[cut[k]] = v.data_ptr<float>()[k];
+    std::vector<int> rows(cut.size());
+    std::iota(rows.begin(), rows.end(), 0);
+    policy.Forward(final_obs, rows, &mean, &value);
+    for (std::size_t k = 0; k < cut.size(); ++k) out->bootstrap[cut[k]] = value[k];
   }
   for (int e = 0; e < count; ++e) {
     double total = 0.0;
@@ -1044,21 +1047,21 @@ struct LocalTrainer::Impl {
                                          : 0;
     auto episode_radius = [&](int k) { return k < near ? config.curriculum_full_radius : start_radius; };
     // Episodes [begin, end) of world w into *out, their action noise from *noise.
-    auto collect = [&](const TrainWorld& w, int begin, int end, int shards, core::Rng* noise,
-                       Rollout* out, PhaseTimes* times) {
+    auto collect = [&](const TrainWorld& w, int begin, int end, core::Rng* noise, Rollout* out,
+                       PhaseTimes* times) {
       if (!drawn) {
         // One VectorEnv per start distribution (at most two).
         for (int k = begin; k < end;) {
           const int count = k < near ? std::min(near, end) - k : end - k;
           CollectRollout(RolloutWorld(*w.model, w.seed, first + k, episode_radius(k)), net, w.seed,
-                         first + k, count, shards, noise, out, times);
+                         first + k, count, noise, out, times);
           k += count;
         }
       } else {
         // Each episode its own world: its own counts, so one episode per VectorEnv.
         for (int k = begin; k < end; ++k) {
           CollectRollout(RolloutWorld(*w.model, w.seed, first + k, episode_radius(k)), net, w.seed,
-                         first + k, 1, shards, noise, out, times);
+                         first + k, 1, noise, out, times);
         }
       }
     };
@@ -1070,7 +1073,7 @@ struct LocalTrainer::Impl {
     for (const TrainWorld& w : worlds) {
       const std::size_t samples = r->size(), entities = r->obs.entities.size();
       if (parts.count() == 1) {
-        collect(w, 0, config.episodes_per_iteration, config.threads, &rng, r, &phase_times);
+        collect(w, 0, config.episodes_per_iteration, &rng, r, &phase_times);
       } else {
         std::vector<core::Rng> noise;
         for (int p = 0; p < parts.count(); ++p) noise.emplace_back(rng.NextU64());
@@ -1078,8 +1081,8 @@ struct LocalTrainer::Impl {
         std::vector<PhaseTimes> part_times(parts.count());
         const Clock::time_point start = Clock::now();
         RunShards(parts.count(), [&](int p) {
-          collect(w, static_cast<int>(parts.begin(p)), static_cast<int>(parts.end(p)), 1, &noise[p],
-                  &part[p], &part_times[p]);
+          collect(w, static_cast<int>(parts.begin(p)), static_cast<int>(parts.end(p)), &noise[p], &part[p],
+                  &part_times[p]);
         });
         // The threads' phase times overlap: the wall time is shared out in their proportions.
         const double wall = std::chrono::duration<double>(Clock::now() - start).count();
@@ -1306,6 +1309,9 @@ double LocalTrainer::ValidationSuccess(const core::Model& model, std::uint64_t s
   std::vector<core::Vec3> actions(num_uavs);
   core::StepResult result;
   std::int64_t missions = 0, successes = 0;
+  PolicyInference policy(net);
+  std::vector<int> rows;
+  std::vector<float> mean, value;
   for (std::int64_t episode = first; episode < first + count; ++episode) {
     core::EpisodeState state;
     core::ResetEpisode(model, seed, episode, &state);
@@ -1313,8 +1319,10 @@ double LocalTrainer::ValidationSuccess(const core::Model& model, std::uint64_t s
       core::BuildObservation(model, state, &obs, options);
       for (core::Vec3& a : actions) a.setZero();
       if (obs.num_agents > 0) {
-        const torch::Tensor mean = net->Forward(MakeBatch(obs)).first.contiguous();
-        const float* m = mean.data_ptr<float>();
+        rows.resize(obs.num_agents);
+        std::iota(rows.begin(), rows.end(), 0);
+        policy.Forward(obs, rows, &mean, &value);
+        const float* m = mean.data();
         for (int r = 0; r < obs.num_agents; ++r) {
           float a[3] = {m[3 * r], m[3 * r + 1], m[3 * r + 2]};
           Project(a, model.config().a_max);

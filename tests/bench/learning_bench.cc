@@ -1,12 +1,14 @@
 // Policy inference latency and PPO update throughput (LibTorch, one intra-op thread).
-//   BM_PolicyInference/<encoder>/<agents>/<range_dm>: one forward pass (mean action) for
+//   BM_PolicyInference/<encoder>/<agents>/<range_dm>/<impl>: one forward pass (mean action) for
 //     `agents` UAVs of a paper-scenario state; counters p50_us_per_uav / p99_us_per_uav over
-//     all iterations, and per-UAV time. range_dm = sensing range in decimetres.
+//     all iterations, and per-UAV time. range_dm = sensing range in decimetres; impl 0 the
+//     LibTorch forward, 1 PolicyInference (the same bits).
 //   BM_PpoUpdate/<encoder>/<minibatch>/<shards> and BM_SgemmAtUpdateShapes/...: the trainer's
 //     PPO update and the bare matrix products at its shapes (see below).
 
 #include "core/observation.h"
 #include "core/simulator.h"
+#include "learning/policy_inference.h"
 #include "learning/policy_net.h"
 #include "learning/data_parallel.h"
 #include "learning/ppo.h"
@@ -49,19 +51,27 @@ void BM_PolicyInference(benchmark::State& bench) {
   vp::learning::NetConfig c;
   c.encoder = static_cast<EncoderKind>(bench.range(0));
   c.sensing_range = bench.range(2) / 10.0;
+  const bool fast = bench.range(3) == 1;
   torch::manual_seed(1);
   vp::learning::PolicyNet net(c);
   net->eval();
+  vp::learning::PolicyInference inference(net);
   const int agents = static_cast<int>(bench.range(1));
   const vp::core::Observation obs = Observations(c.sensing_range, 1);
   std::vector<int> rows(agents);
   for (int a = 0; a < agents; ++a) rows[a] = a % obs.num_agents;
   torch::NoGradGuard no_grad;
+  std::vector<float> mean, value;
   std::vector<double> us;
   for (auto _ : bench) {
     const auto t0 = std::chrono::steady_clock::now();
-    const auto out = net->Forward(vp::learning::MakeBatch(obs, rows)).first;
-    benchmark::DoNotOptimize(out.data_ptr<float>());
+    if (fast) {
+      inference.Forward(obs, rows, &mean, &value);
+      benchmark::DoNotOptimize(mean.data());
+    } else {
+      const auto out = net->Forward(vp::learning::MakeBatch(obs, rows)).first;
+      benchmark::DoNotOptimize(out.data_ptr<float>());
+    }
     us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() / agents);
   }
   std::sort(us.begin(), us.end());
@@ -71,9 +81,10 @@ void BM_PolicyInference(benchmark::State& bench) {
   for (int a : rows) entities += obs.num_entities(a);
   bench.counters["entities_per_uav"] = double(entities) / agents;
 }
+// impl 0: PolicyNet::Forward (LibTorch); 1: PolicyInference, what rollouts and controllers run.
 BENCHMARK(BM_PolicyInference)
-    ->ArgsProduct({{0, 1}, {1, 6}, {15, 30}})
-    ->ArgNames({"encoder", "agents", "range_dm"});
+    ->ArgsProduct({{0, 1}, {1, 6, 96}, {15, 30}, {0, 1}})
+    ->ArgNames({"encoder", "agents", "range_dm", "impl"});
 
 // ---- The PPO update against the machine's limit -------------------------------------------
 // One Linear layer's products in an update: forward Y = X W^T (M x N), backward dW = dY^T X and,

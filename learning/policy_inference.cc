@@ -1,0 +1,213 @@
+#include "learning/policy_inference.h"
+
+#include <algorithm>
+#include <limits>
+
+// The BLAS LibTorch itself calls for its matrix products (Fortran interface).
+extern "C" void sgemm_(const char* transa, const char* transb, const int* m, const int* n,
+                       const int* k, const float* alpha, const float* a, const int* lda,
+                       const float* b, const int* ldb, const float* beta, float* c, const int* ldc);
+
+namespace vp::learning {
+namespace {
+
+namespace ef = core::entity_feature;
+
+constexpr int kOwnState = 6;      // p_i, v_i: ego features [3, 9), the DeepSet's per-entity input
+constexpr float kClip = 10.0f;    // as PolicyNetImpl: normalised inputs clipped to +-kClip
+
+std::vector<float> ToFloats(const torch::Tensor& t) {
+  const torch::Tensor c = t.to(torch::kFloat32).contiguous();
+  return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+}
+
+// x (rows of `width`) normalised in place, as NormEgo / NormEntities: ((x - mean) / std),
+// clipped.
+void Normalise(const std::vector<float>& mean, const std::vector<float>& std, int width, float* x,
+               std::size_t rows) {
+  for (std::size_t r = 0; r < rows; ++r, x += width) {
+    for (int j = 0; j < width; ++j) x[j] = std::min(std::max((x[j] - mean[j]) / std[j], -kClip), kClip);
+  }
+}
+
+// Rotation of (x, y) by a multiple of 90 degrees as RotateColumns computes it, with the same
+// cosine and sine (signed zeros included) and the same operations: exact, a permutation with
+// sign changes, so the zeros' signs are the only thing the order could change.
+struct QuarterTurn {
+  float c, s;
+  QuarterTurn(int quadrant, int sign) {
+    static constexpr float kCos[4] = {1.0f, 0.0f, -1.0f, 0.0f};
+    static constexpr float kSin[4] = {0.0f, 1.0f, 0.0f, -1.0f};
+    c = kCos[quadrant];
+    s = kSin[quadrant] * static_cast<float>(sign);
+  }
+  void Apply(float* xy) const {
+    const float px = xy[0], py = xy[1];
+    const float cx = c * px, sy = s * py, sx = s * px, cy = c * py;
+    xy[0] = cx - sy;
+    xy[1] = sx + cy;
+  }
+};
+
+}  // namespace
+
+PolicyInference::PolicyInference(PolicyNet& net) : config_(net->config()) {
+  torch::NoGradGuard no_grad;
+  if (config_.encoder == EncoderKind::kDeepSet) phi_ = CopyMlp(net->phi_);
+  actor_ = CopyMlp(net->actor_);
+  critic_ = CopyMlp(net->critic_);
+  // The same conversions as NormEgo / NormEntities, so the same floats.
+  ego_mean_ = ToFloats(net->ego_mean_);
+  ego_std_ = ToFloats((net->ego_var_ + 1e-8).sqrt());
+  ent_mean_ = ToFloats(net->ent_mean_);
+  ent_std_ = ToFloats((net->ent_var_ + 1e-8).sqrt());
+}
+
+PolicyInference::Mlp PolicyInference::CopyMlp(torch::nn::Sequential& net) {
+  Mlp mlp;
+  for (auto& m : net->modules(/*include_self=*/false)) {
+    if (auto* lin = m->as<torch::nn::Linear>()) {
+      Layer l;
+      l.out = static_cast<int>(lin->weight.size(0));
+      l.in = static_cast<int>(lin->weight.size(1));
+      l.weight = ToFloats(lin->weight);
+      l.bias = ToFloats(lin->bias);
+      mlp.push_back(std::move(l));
+    }
+  }
+  return mlp;
+}
+
+void PolicyInference::RunMlp(const Mlp& mlp, const float* x, int n, std::vector<float>* y) {
+  const float one = 1.0f;
+  const float* in = x;
+  for (std::size_t i = 0; i < mlp.size(); ++i) {
+    const Layer& l = mlp[i];
+    std::vector<float>& out = i + 1 == mlp.size() ? *y : (i % 2 == 0 ? hidden_a_ : hidden_b_);
+    out.resize(static_cast<std::size_t>(n) * l.out);
+    for (int r = 0; r < n; ++r) std::copy(l.bias.begin(), l.bias.end(), out.begin() + std::size_t(r) * l.out);
+    if (n > 0) {
+      // Linear's addmm: C (column-major out x n) = W^T' x' + C, or for one output the
+      // transposed problem, exactly as LibTorch lays them out.
+      if (l.out == 1) {
+        const int m = 1;
+        sgemm_("T", "N", &n, &m, &l.in, &one, in, &l.in, l.weight.data(), &l.in, &one, out.data(), &n);
+      } else {
+        sgemm_("T", "N", &l.out, &n, &l.in, &one, l.weight.data(), &l.in, in, &l.in, &one, out.data(), &l.out);
+      }
+    }
+    if (i + 1 < mlp.size()) {
+      for (float& v : out) v = v < 0.0f ? 0.0f : v;  // ReLU: clamp_min(0), NaN kept
+    }
+    in = out.data();
+  }
+}
+
+void PolicyInference::RotateOutputBack(float* mean, int n) const {
+  for (int r = 0; r < n; ++r) QuarterTurn(quadrant_[r], +1).Apply(mean + 3 * r);
+}
+
+void PolicyInference::Forward(const core::Observation& obs, const std::vector<int>& rows,
+                              std::vector<float>* mean, std::vector<float>* value) {
+  const int n = static_cast<int>(rows.size());
+  constexpr int kEgo = core::kEgoFeatures, kEnt = core::kEntityFeatures;
+  ego_.resize(static_cast<std::size_t>(n) * kEgo);
+  counts_.resize(n);
+  entities_.clear();
+  for (int r = 0; r < n; ++r) {
+    const int a = rows[r];
+    std::copy(obs.ego_of(a), obs.ego_of(a) + kEgo, ego_.begin() + std::size_t(r) * kEgo);
+    counts_[r] = obs.num_entities(a);
+    if (counts_[r] > 0) entities_.insert(entities_.end(), obs.entity(a, 0), obs.entity(a, 0) + counts_[r] * kEnt);
+  }
+  const std::size_t num_entities = entities_.size() / kEnt;
+
+  if (config_.canonical_frame) {
+    std::vector<float> dx(n), dy(n);
+    for (int r = 0; r < n; ++r) {
+      dx[r] = ego_[r * kEgo + 0] + ego_[r * kEgo + 3];
+      dy[r] = ego_[r * kEgo + 1] + ego_[r * kEgo + 4];
+    }
+    const torch::Tensor q = DestinationQuadrant(torch::from_blob(dx.data(), {n}), torch::from_blob(dy.data(), {n}))
+                                .contiguous();
+    quadrant_.assign(q.data_ptr<std::int64_t>(), q.data_ptr<std::int64_t>() + n);
+    float* e = entities_.data();
+    for (int r = 0; r < n; ++r) {
+      const QuarterTurn into(quadrant_[r], -1);
+      for (int col : {0, 3, 6}) into.Apply(&ego_[r * kEgo + col]);
+      for (int k = 0; k < counts_[r]; ++k, e += kEnt) {
+        for (int col : {ef::kRelativePosition, ef::kRelativeVelocity, ef::kAxis}) into.Apply(e + col);
+        // A cylinder's axis has no sign (ToCanonical): first nonzero component positive.
+        float* axis = e + ef::kAxis;
+        const bool flip = axis[0] < 0 || (axis[0] == 0 && axis[1] < 0) ||
+                          (axis[0] == 0 && axis[1] == 0 && axis[2] < 0);
+        const float sign = 1.0f - 2.0f * (flip ? 1.0f : 0.0f);
+        for (int d = 0; d < 3; ++d) axis[d] = axis[d] * sign;
+      }
+    }
+  }
+  Normalise(ego_mean_, ego_std_, kEgo, ego_.data(), n);
+  Normalise(ent_mean_, ent_std_, kEnt, entities_.data(), num_entities);
+
+  int head_width = 0;
+  if (config_.encoder == EncoderKind::kDeepSet) {
+    const int emb = config_.embedding, width = kOwnState + kEnt;
+    phi_in_.resize(num_entities * width);
+    std::size_t e = 0;
+    for (int r = 0; r < n; ++r) {
+      for (int k = 0; k < counts_[r]; ++k, ++e) {
+        float* row = &phi_in_[e * width];
+        std::copy(&ego_[r * kEgo + 3], &ego_[r * kEgo + 3 + kOwnState], row);
+        std::copy(&entities_[e * kEnt], &entities_[(e + 1) * kEnt], row + kOwnState);
+      }
+    }
+    RunMlp(phi_, phi_in_.data(), static_cast<int>(num_entities), &embedding_);
+    head_width = kEgo + emb;
+    head_.assign(static_cast<std::size_t>(n) * head_width, 0.0f);
+    e = 0;
+    for (int r = 0; r < n; ++r) {
+      float* row = &head_[std::size_t(r) * head_width];
+      std::copy(&ego_[r * kEgo], &ego_[(r + 1) * kEgo], row);
+      float* pooled = row + kEgo;  // zeros
+      if (config_.pooling == Pooling::kMax) {
+        // scatter_reduce "amax" without self: the max over the set; an empty set stays zero.
+        for (int k = 0; k < counts_[r]; ++k, ++e) {
+          for (int j = 0; j < emb; ++j) {
+            const float h = embedding_[e * emb + j];
+            pooled[j] = k == 0 ? h : std::max(pooled[j], h);
+          }
+        }
+      } else {
+        // index_add: the set's rows added in order onto zeros.
+        for (int k = 0; k < counts_[r]; ++k, ++e) {
+          for (int j = 0; j < emb; ++j) pooled[j] = pooled[j] + embedding_[e * emb + j];
+        }
+        if (config_.pooling == Pooling::kMean) {
+          const float count = std::max(static_cast<float>(counts_[r]), 1.0f);
+          for (int j = 0; j < emb; ++j) pooled[j] = pooled[j] / count;
+        }
+      }
+    }
+  } else {
+    // NNO: slot j holds the j-th nearest entity (with its presence flag), zeros past the set.
+    const int k_max = config_.nno_k, width = kEnt + (config_.nno_presence ? 1 : 0);
+    head_width = kEgo + k_max * width;
+    head_.assign(static_cast<std::size_t>(n) * head_width, 0.0f);
+    std::size_t e = 0;
+    for (int r = 0; r < n; ++r) {
+      float* row = &head_[std::size_t(r) * head_width];
+      std::copy(&ego_[r * kEgo], &ego_[(r + 1) * kEgo], row);
+      for (int k = 0; k < counts_[r]; ++k, ++e) {
+        if (k >= k_max) continue;
+        float* slot = row + kEgo + k * width;
+        std::copy(&entities_[e * kEnt], &entities_[(e + 1) * kEnt], slot);
+        if (config_.nno_presence) slot[kEnt] = 1.0f;
+      }
+    }
+  }
+  RunMlp(actor_, head_.data(), n, mean);
+  RunMlp(critic_, head_.data(), n, value);
+  if (config_.canonical_frame) RotateOutputBack(mean->data(), n);
+}
+
+}  // namespace vp::learning

@@ -1,0 +1,123 @@
+// PolicyInference against PolicyNet::Forward, bit for bit: every encoder and pooling, with and
+// without the canonical frame and NNO's presence flags, trained-like normaliser statistics,
+// batches of 1 to 300 agents (LibTorch's vector and scalar paths split at other places for each).
+
+#include "core/observation.h"
+#include "core/simulator.h"
+#include "learning/policy_inference.h"
+#include "learning/policy_net.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <string>
+
+namespace vp::learning {
+namespace {
+
+// Agents of mid-flight paper-scenario states: UAVs moved part of the way to their pads, so
+// they see the structure, each other and the NCEs at several counts.
+core::Observation Observations(double range) {
+  const core::Model model = core::Model::Load("data/scenarios/paper.yaml");
+  core::Observation obs;
+  obs.Clear();
+  core::ObservationOptions options;
+  options.sensing_range = range;
+  for (int e = 0; e < 60; ++e) {
+    core::EpisodeState s;
+    core::ResetEpisode(model, 5, e, &s);
+    const double w = (e % 10) / 10.0;
+    for (auto& u : s.uavs) {
+      u.p = (1.0 - w) * u.p + w * u.mission.destination;
+      u.v = core::Vec3(0.3 * (e % 3) - 0.3, 0.2, -0.1 * (e % 4));
+    }
+    for (int i = 0; i < static_cast<int>(s.uavs.size()); ++i) core::AppendAgentObservation(model, s, i, &obs, options);
+  }
+  return obs;
+}
+
+bool SameBits(const float* a, const float* b, std::size_t n) { return std::memcmp(a, b, n * sizeof(float)) == 0; }
+
+struct Case {
+  std::string name;
+  EncoderKind encoder;
+  Pooling pooling;
+  bool canonical, presence;
+};
+
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+
+class PolicyInferenceTest : public ::testing::TestWithParam<Case> {};
+
+TEST_P(PolicyInferenceTest, SameBitsAsTheLibTorchForward) {
+  const Case& c = GetParam();
+  torch::NoGradGuard no_grad;
+  NetConfig config;
+  config.encoder = c.encoder;
+  config.pooling = c.pooling;
+  config.canonical_frame = c.canonical;
+  config.nno_presence = c.presence;
+  config.sensing_range = 3.0;
+  torch::manual_seed(7);
+  PolicyNet net(config);
+  const core::Observation obs = Observations(config.sensing_range);
+  ASSERT_GT(obs.num_agents, 300);
+  net->UpdateNormalizer(MakeBatch(obs));
+  // Weights away from the initialiser's (its small last actor layer would hide differences).
+  for (auto& p : net->parameters()) p.add_(torch::randn_like(p) * 0.3);
+  PolicyInference fast(net);
+  std::vector<float> mean, value;
+  int compared = 0;
+  for (int n : {1, 2, 3, 7, 16, 17, 48, 96, 300}) {
+    for (int start : {0, 5, 41}) {
+      std::vector<int> rows(n);
+      for (int r = 0; r < n; ++r) rows[r] = (start + 3 * r) % obs.num_agents;
+      const auto [m, v] = net->Forward(MakeBatch(obs, rows));
+      const torch::Tensor mc = m.contiguous(), vc = v.contiguous();
+      fast.Forward(obs, rows, &mean, &value);
+      ASSERT_EQ(mean.size(), std::size_t(3 * n));
+      ASSERT_EQ(value.size(), std::size_t(n));
+      EXPECT_TRUE(SameBits(mean.data(), mc.data_ptr<float>(), 3 * n)) << c.name << " rows " << n << " from " << start;
+      EXPECT_TRUE(SameBits(value.data(), vc.data_ptr<float>(), n)) << c.name << " rows " << n << " from " << start;
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 27);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Architectures, PolicyInferenceTest,
+    ::testing::Values(Case{"dream_mean", EncoderKind::kDeepSet, Pooling::kMean, false, false},
+                      Case{"dream_sum", EncoderKind::kDeepSet, Pooling::kSum, false, false},
+                      Case{"dream_max", EncoderKind::kDeepSet, Pooling::kMax, false, false},
+                      Case{"dream_canonical", EncoderKind::kDeepSet, Pooling::kMean, true, false},
+                      Case{"nno", EncoderKind::kNno, Pooling::kMean, false, false},
+                      Case{"nno_presence", EncoderKind::kNno, Pooling::kMean, false, true},
+                      Case{"nno_canonical_presence", EncoderKind::kNno, Pooling::kMean, true, true}),
+    [](const ::testing::TestParamInfo<Case>& info) { return info.param.name; });
+
+// A UAV that sees nothing: DeepSet's zero embedding, NNO's empty slots.
+TEST(PolicyInferenceEmptyTest, AnAgentWithoutEntities) {
+  torch::NoGradGuard no_grad;
+  core::Observation obs;
+  obs.Clear();
+  obs.num_agents = 1;
+  obs.agent_uav = {0};
+  obs.ego = {1.0f, -2.0f, 0.5f, 3.0f, 1.0f, 2.0f, 0.1f, 0.0f, -0.2f};
+  obs.entity_offset = {0, 0};
+  for (EncoderKind kind : {EncoderKind::kDeepSet, EncoderKind::kNno}) {
+    NetConfig config;
+    config.encoder = kind;
+    torch::manual_seed(3);
+    PolicyNet net(config);
+    const auto [m, v] = net->Forward(MakeBatch(obs));
+    PolicyInference fast(net);
+    std::vector<float> mean, value;
+    fast.Forward(obs, {0}, &mean, &value);
+    EXPECT_TRUE(SameBits(mean.data(), m.contiguous().data_ptr<float>(), 3)) << ToString(kind);
+    EXPECT_TRUE(SameBits(value.data(), v.contiguous().data_ptr<float>(), 1)) << ToString(kind);
+  }
+}
+
+}  // namespace
+}  // namespace vp::learning
