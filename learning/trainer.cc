@@ -117,6 +117,8 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
   const torch::Tensor std_tensor = torch::exp(net->log_std).contiguous();
   const float* s = std_tensor.data_ptr<float>();
   std::vector<float> mean, value;
+  std::vector<float> means;  // of every sample of this call, for the log-probabilities
+  const std::size_t first_sample = out->size();
 
   while (!env.all_done()) {
     // Observe every active agent straight into the rollout; the batch reads those rows back.
@@ -134,18 +136,14 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
     for (std::size_t r = 0; r < step_env.size(); ++r) {
       for (int d = 0; d < 3; ++d) u[3 * r + d] = mean[3 * r + d] + s[d] * static_cast<float>(rng->Normal());
     }
-    const auto b = static_cast<std::int64_t>(step_env.size());
-    const torch::Tensor logp = GaussianLogProb(torch::from_blob(u.data(), {b, 3}),
-                                               torch::from_blob(mean.data(), {b, 3}), net->log_std)
-                                   .contiguous();
-    const float* lp = logp.data_ptr<float>();
+    means.insert(means.end(), mean.begin(), mean.end());
     const float* v = value.data();
 
     for (std::size_t r = 0; r < step_env.size(); ++r) {
       const int e = step_env[r], i = out->obs.agent_uav[base + r];
       const int key = e * num_uavs + i;
       out->actions.insert(out->actions.end(), &u[3 * r], &u[3 * r] + 3);
-      out->logp.push_back(lp[r]);
+      out->logp.push_back(0.0f);  // filled in after the episodes
       out->value.push_back(v[r]);
       out->reward.push_back(0.0f);
       out->done.push_back(0);
@@ -167,6 +165,12 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
       out->done[base + r] = status == core::UavStatus::kSuccess || status == core::UavStatus::kCollided;
     }
   }
+  // The samples' log-probabilities, all at once (row by row the same bits).
+  const auto n = static_cast<std::int64_t>(means.size() / 3);
+  const torch::Tensor logp = GaussianLogProb(torch::from_blob(out->actions.data() + 3 * first_sample, {n, 3}),
+                                             torch::from_blob(means.data(), {n, 3}), net->log_std)
+                                 .contiguous();
+  std::copy(logp.data_ptr<float>(), logp.data_ptr<float>() + n, out->logp.begin() + first_sample);
   // Missions cut by the horizon are bootstrapped with the value of the state they reached.
   core::Observation final_obs;
   final_obs.Clear();
