@@ -45,9 +45,9 @@ BcReport BehaviourClone(PolicyNet& net, const DemoSet& demos, const TrainConfig&
         grads[k] = Gradients(loss, params);
       });
       opt.zero_grad();
-      SetSummedGradients(params, grads);
-      torch::nn::utils::clip_grad_norm_(params, config.max_grad_norm * 10.0);
-      opt.step();
+      SetSummedGradients(params, grads, config.threads);
+      ClipGradNorm(params, config.max_grad_norm * 10.0, config.threads);
+      AdamStep(opt, config.threads);
       for (int k = 0; k < plan.count(); ++k) sum += losses[k] * plan.size(k);
       count += rows.size();
     }

@@ -1,6 +1,11 @@
 #include "learning/data_parallel.h"
 
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <condition_variable>
 #include <exception>
+#include <mutex>
 #include <thread>
 
 namespace vp::learning {
@@ -13,35 +18,116 @@ std::int64_t ShardPlan::begin(int k) const {
   return k * base + std::min<std::int64_t>(k, extra);
 }
 
+namespace {
+
+// Thread-local state a shard thread takes over from the caller: gradient mode, and OpenMP's
+// thread count (an ICV of the calling thread: a new thread would start from one per core and
+// fight its sibling shard).
+struct CallerState {
+  bool grad_mode = torch::GradMode::is_enabled();
+  int intra_op_threads = torch::get_num_threads();
+};
+
+void RunAs(const CallerState& caller, const std::function<void(int k)>& fn, int k,
+           std::exception_ptr* error) {
+  try {
+    torch::AutoGradMode mode(caller.grad_mode);
+    if (torch::get_num_threads() != caller.intra_op_threads) torch::set_num_threads(caller.intra_op_threads);
+    fn(k);
+  } catch (...) {
+    *error = std::current_exception();
+  }
+}
+
+// Shard threads kept between calls: a minibatch runs several short parallel sections, and
+// starting a thread for each cost more than some of them. Workers wait for the next section
+// spinning briefly, then asleep. One caller at a time; a call that finds the pool busy (from
+// another thread, or nested) starts threads of its own.
+class ShardPool {
+ public:
+  static ShardPool& Get() {
+    static ShardPool* pool = new ShardPool;  // never destroyed: workers may still wait at exit
+    return *pool;
+  }
+
+  bool TryRun(int shards, const std::function<void(int k)>& fn, std::vector<std::exception_ptr>* errors) {
+    std::unique_lock<std::mutex> busy(busy_, std::try_to_lock);
+    if (!busy.owns_lock()) return false;
+    while (static_cast<int>(workers_.size()) < shards - 1) {
+      const int k = static_cast<int>(workers_.size()) + 1;
+      workers_.emplace_back([this, k] { Work(k); });
+      workers_.back().detach();
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      fn_ = &fn;
+      errors_ = errors;
+      caller_ = CallerState();
+      shards_ = shards;
+      pending_.store(shards - 1);
+      generation_.fetch_add(1);
+    }
+    wake_.notify_all();
+    RunAs(caller_, fn, 0, &(*errors)[0]);
+    while (pending_.load() > 0) std::this_thread::yield();
+    return true;
+  }
+
+ private:
+  void Work(int k) {
+    std::uint64_t seen = 0;
+    for (;;) {
+      // Spin a little (the next section usually follows within microseconds), then sleep.
+      for (int spin = 0; spin < 20000 && generation_.load() == seen; ++spin) {
+#if defined(__x86_64__)
+        __builtin_ia32_pause();
+#endif
+      }
+      std::unique_lock<std::mutex> lock(mutex_);
+      wake_.wait(lock, [&] { return generation_.load() != seen; });
+      // The latest section, read whole: one this worker slept through needed no shard of it
+      // (every section waits for its own shards before the next begins).
+      seen = generation_.load();
+      const int shards = shards_;
+      const std::function<void(int k)>* fn = fn_;
+      std::exception_ptr* error = k < shards ? &(*errors_)[k] : nullptr;
+      const CallerState caller = caller_;
+      lock.unlock();
+      if (k < shards) {
+        RunAs(caller, *fn, k, error);
+        pending_.fetch_sub(1);
+      }
+    }
+  }
+
+  std::mutex busy_;   // held by the one call in flight
+  std::mutex mutex_;  // guards the section's fields below and the sleepers' wait
+  std::condition_variable wake_;
+  std::vector<std::thread> workers_;  // worker k runs shard k
+  const std::function<void(int k)>* fn_ = nullptr;
+  std::vector<std::exception_ptr>* errors_ = nullptr;
+  CallerState caller_;
+  int shards_ = 0;
+  std::atomic<int> pending_{0};
+  std::atomic<std::uint64_t> generation_{0};
+};
+
+}  // namespace
+
 void RunShards(int shards, const std::function<void(int k)>& fn) {
   if (shards <= 1) {
     fn(0);
     return;
   }
   std::vector<std::exception_ptr> errors(shards);
-  // Thread-local state to carry over: gradient mode, and OpenMP's thread count (an ICV of the
-  // calling thread: a new thread would start from one per core and fight its sibling shard).
-  const bool grad_mode = torch::GradMode::is_enabled();
-  const int intra_op_threads = torch::get_num_threads();
-  std::vector<std::thread> threads;
-  threads.reserve(shards - 1);
-  for (int k = 1; k < shards; ++k) {
-    threads.emplace_back([&, k] {
-      try {
-        torch::AutoGradMode mode(grad_mode);
-        torch::set_num_threads(intra_op_threads);
-        fn(k);
-      } catch (...) {
-        errors[k] = std::current_exception();
-      }
-    });
+  if (!ShardPool::Get().TryRun(shards, fn, &errors)) {
+    const CallerState caller;
+    std::vector<std::thread> threads;
+    threads.reserve(shards - 1);
+    for (int k = 1; k < shards; ++k) threads.emplace_back([&, k] { RunAs(caller, fn, k, &errors[k]); });
+    RunAs(caller, fn, 0, &errors[0]);
+    for (std::thread& t : threads) t.join();
   }
-  try {
-    fn(0);
-  } catch (...) {
-    errors[0] = std::current_exception();
-  }
-  for (std::thread& t : threads) t.join();
   for (const std::exception_ptr& e : errors) {
     if (e) std::rethrow_exception(e);
   }
@@ -55,22 +141,109 @@ std::vector<torch::Tensor> Gradients(const torch::Tensor& loss, const std::vecto
   return grads;
 }
 
-void SetSummedGradients(const std::vector<torch::Tensor>& params,
-                        const std::vector<std::vector<torch::Tensor>>& per_shard) {
-  torch::NoGradGuard no_grad;
-  for (std::size_t i = 0; i < params.size(); ++i) {
-    torch::Tensor sum;
-    for (const std::vector<torch::Tensor>& grads : per_shard) {
-      if (!grads[i].defined()) continue;
-      if (sum.defined()) {
-        sum.add_(grads[i]);
-      } else {
-        sum = grads[i].clone();  // own storage: a gradient can be a view, .grad must not be
-      }
+namespace {
+
+// fn(i) for every i in [0, n), split over `threads` contiguous ranges of near-equal total
+// cost(i), each range on a shard thread.
+void ForEachSplit(int n, int threads, const std::function<std::int64_t(int)>& cost,
+                  const std::function<void(int)>& fn) {
+  threads = std::max(1, std::min(threads, n));
+  std::vector<int> bounds = {0};
+  if (threads > 1) {
+    std::int64_t total = 0;
+    for (int i = 0; i < n; ++i) total += cost(i);
+    std::int64_t sum = 0;
+    for (int i = 0; i < n && static_cast<int>(bounds.size()) < threads; ++i) {
+      sum += cost(i);
+      if (sum * threads >= total * static_cast<std::int64_t>(bounds.size())) bounds.push_back(i + 1);
     }
-    if (!sum.defined()) continue;  // unused by every shard: .grad stays as the caller left it
-    torch::Tensor param = params[i];  // a handle: mutable_grad() needs a non-const tensor
-    param.mutable_grad() = sum;
+  }
+  bounds.push_back(n);
+  RunShards(static_cast<int>(bounds.size()) - 1, [&](int k) {
+    torch::NoGradGuard no_grad;
+    for (int i = bounds[k]; i < bounds[k + 1]; ++i) fn(i);
+  });
+}
+
+std::int64_t Elements(const std::vector<torch::Tensor>& params, int i) { return params[i].numel(); }
+
+}  // namespace
+
+void SetSummedGradients(const std::vector<torch::Tensor>& params,
+                        const std::vector<std::vector<torch::Tensor>>& per_shard, int threads) {
+  ForEachSplit(
+      static_cast<int>(params.size()), threads, [&](int i) { return Elements(params, i); },
+      [&](int i) {
+        torch::Tensor sum;
+        for (const std::vector<torch::Tensor>& grads : per_shard) {
+          if (!grads[i].defined()) continue;
+          if (sum.defined()) {
+            sum.add_(grads[i]);
+          } else {
+            sum = grads[i].clone();  // own storage: a gradient can be a view, .grad must not be
+          }
+        }
+        if (!sum.defined()) return;  // unused by every shard: .grad stays as the caller left it
+        torch::Tensor param = params[i];  // a handle: mutable_grad() needs a non-const tensor
+        param.mutable_grad() = sum;
+      });
+}
+
+double ClipGradNorm(const std::vector<torch::Tensor>& params, double max_norm, int threads) {
+  std::vector<torch::Tensor> with_grad;
+  for (const torch::Tensor& p : params) {
+    if (p.grad().defined()) with_grad.push_back(p);
+  }
+  if (with_grad.empty()) return 0.0;
+  const int n = static_cast<int>(with_grad.size());
+  auto cost = [&](int i) { return Elements(with_grad, i); };
+  std::vector<torch::Tensor> norms(n);
+  ForEachSplit(n, threads, cost, [&](int i) { norms[i] = with_grad[i].grad().data().norm(2.0); });
+  torch::NoGradGuard no_grad;
+  const torch::Tensor total = n == 1 ? norms[0] : torch::stack(norms).norm(2.0);
+  const torch::Tensor coef = torch::clamp(max_norm / (total + 1e-6), c10::nullopt, 1.0);
+  ForEachSplit(n, threads, cost, [&](int i) { with_grad[i].grad().data().mul_(coef); });
+  return total.item<double>();
+}
+
+void AdamStep(torch::optim::Adam& opt, int threads) {
+  torch::NoGradGuard no_grad;
+  for (auto& group : opt.param_groups()) {
+    const auto& options = static_cast<const torch::optim::AdamOptions&>(group.options());
+    TORCH_CHECK(options.weight_decay() == 0.0 && !options.amsgrad(), "AdamStep: plain Adam only");
+    const std::vector<torch::Tensor>& params = group.params();
+    // States are created here, before the threads: the optimiser's map is not thread-safe.
+    std::vector<torch::optim::AdamParamState*> states(params.size(), nullptr);
+    for (std::size_t i = 0; i < params.size(); ++i) {
+      const torch::Tensor& p = params[i];
+      if (!p.grad().defined()) continue;
+      auto& slot = opt.state()[c10::guts::to_string(p.unsafeGetTensorImpl())];
+      if (!slot) {
+        auto st = std::make_unique<torch::optim::AdamParamState>();
+        st->step(0);
+        st->exp_avg(torch::zeros_like(p, torch::MemoryFormat::Preserve));
+        st->exp_avg_sq(torch::zeros_like(p, torch::MemoryFormat::Preserve));
+        slot = std::move(st);
+      }
+      states[i] = static_cast<torch::optim::AdamParamState*>(slot.get());
+    }
+    const double lr = options.lr(), eps = options.eps();
+    const double beta1 = std::get<0>(options.betas()), beta2 = std::get<1>(options.betas());
+    ForEachSplit(
+        static_cast<int>(params.size()), threads, [&](int i) { return Elements(params, static_cast<int>(i)); },
+        [&](int i) {
+          torch::optim::AdamParamState* st = states[i];
+          if (!st) return;
+          torch::Tensor p = params[i];
+          const torch::Tensor& grad = p.grad();
+          st->step(st->step() + 1);
+          const double bias_correction1 = 1 - std::pow(beta1, st->step());
+          const double bias_correction2 = 1 - std::pow(beta2, st->step());
+          st->exp_avg().mul_(beta1).add_(grad, 1 - beta1);
+          st->exp_avg_sq().mul_(beta2).addcmul_(grad, grad, 1 - beta2);
+          const torch::Tensor denom = (st->exp_avg_sq().sqrt() / std::sqrt(bias_correction2)).add_(eps);
+          p.addcdiv_(st->exp_avg(), denom, -lr / bias_correction1);
+        });
   }
 }
 

@@ -43,7 +43,18 @@ std::vector<torch::Tensor> Gradients(const torch::Tensor& loss, const std::vecto
 
 /// Sets each parameter's .grad to the sum over shards (in shard order) of its gradients; a
 /// parameter no shard has a gradient for keeps its .grad (zero it first, as zero_grad does).
+/// The parameters are shared out over `threads` (each parameter's sum is its own).
 void SetSummedGradients(const std::vector<torch::Tensor>& params,
-                        const std::vector<std::vector<torch::Tensor>>& per_shard);
+                        const std::vector<std::vector<torch::Tensor>>& per_shard, int threads = 1);
+
+// The steps between two minibatches, per parameter and so split over threads by parameter:
+// the same LibTorch operations on each parameter as the library's own functions, so the same
+// bits for any number of threads (tests/learning/ppo_test.cc compares them).
+
+/// torch::nn::utils::clip_grad_norm_(params, max_norm) (2-norm); returns the total norm.
+double ClipGradNorm(const std::vector<torch::Tensor>& params, double max_norm, int threads = 1);
+
+/// torch::optim::Adam::step() for an Adam without weight decay or AMSGrad (the trainer's).
+void AdamStep(torch::optim::Adam& opt, int threads = 1);
 
 }  // namespace vp::learning

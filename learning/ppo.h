@@ -111,7 +111,7 @@ struct PhaseTimes {
 
 /// PPO epochs over shuffled minibatches of `r` (advantage and returns filled in), advantages
 /// normalised per minibatch. `opt` steps every parameter, `critic_opt` the value head alone.
-PpoStats PpoUpdate(PolicyNet& net, torch::optim::Optimizer& opt, torch::optim::Optimizer& critic_opt,
+PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& critic_opt,
                    const Rollout& r, const PpoSettings& s, core::Rng* rng,
                    PhaseTimes* times = nullptr);
 

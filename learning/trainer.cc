@@ -339,7 +339,7 @@ double ExplainedVariance(const std::vector<float>& value, const std::vector<floa
   return vr > 0.0 ? 1.0 - vd / vr : 0.0;
 }
 
-PpoStats PpoUpdate(PolicyNet& net, torch::optim::Optimizer& opt, torch::optim::Optimizer& critic_opt,
+PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& critic_opt,
                    const Rollout& r, const PpoSettings& s, core::Rng* rng, PhaseTimes* times) {
   PhaseTimes unused;
   if (!times) times = &unused;
@@ -413,14 +413,14 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Optimizer& opt, torch::optim::O
       times->forward += shard0 > 0.0 ? parallel * shard0_forward / shard0 : 0.0;
       opt.zero_grad();
       critic_opt.zero_grad();
-      SetSummedGradients(params, grads);
-      torch::nn::utils::clip_grad_norm_(params, s.max_grad_norm);
+      SetSummedGradients(params, grads, s.shards);
+      ClipGradNorm(params, s.max_grad_norm, s.shards);
       times->backward += (shard0 > 0.0 ? parallel * shard0_backward / shard0 : parallel) + Seconds(t, &t);
       if (s.critic_only) {
         // Only the value head moves: the shared encoder and the actor stay as they are.
-        critic_opt.step();
+        AdamStep(critic_opt, s.shards);
       } else {
-        opt.step();
+        AdamStep(opt, s.shards);
         torch::NoGradGuard no_grad;
         net->log_std.clamp_(s.log_std_min, s.log_std_max);
       }

@@ -250,5 +250,44 @@ TEST(PpoUpdateTest, ASplitUpdateGivesTheSameBytesEveryRun) {
   for (std::size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(torch::equal(a[i], b[i])) << "parameter " << i;
 }
 
+// The per-parameter steps split over threads against LibTorch's own clip_grad_norm_ and
+// Adam::step, bit for bit, over several steps (the states are created on the first).
+TEST(ParameterStepsTest, SplitOverThreadsTheSameBitsAsTheLibrary) {
+  NetConfig c;
+  c.hidden1 = 24;
+  c.hidden2 = 40;
+  torch::manual_seed(11);
+  PolicyNet reference(c), split(c);
+  {
+    torch::NoGradGuard no_grad;
+    auto pr = reference->parameters(), ps = split->parameters();
+    for (std::size_t i = 0; i < pr.size(); ++i) ps[i].copy_(pr[i]);
+  }
+  const std::vector<torch::Tensor> pr = reference->parameters(), ps = split->parameters();
+  torch::optim::Adam opt_r(pr, torch::optim::AdamOptions(3e-3).betas({0.8, 0.99})),
+      opt_s(ps, torch::optim::AdamOptions(3e-3).betas({0.8, 0.99}));
+  for (int step = 0; step < 4; ++step) {
+    // Two shards' gradients of random size, the first step large enough to be clipped.
+    std::vector<std::vector<torch::Tensor>> grads(2);
+    for (auto& g : grads) {
+      for (const auto& p : pr) g.push_back(torch::randn_like(p) * (step == 0 ? 5.0 : 0.01));
+    }
+    opt_r.zero_grad();
+    opt_s.zero_grad();
+    SetSummedGradients(pr, grads);
+    SetSummedGradients(ps, grads, 3);
+    const double norm_r = torch::nn::utils::clip_grad_norm_(pr, 0.5);
+    const double norm_s = ClipGradNorm(ps, 0.5, 2);
+    EXPECT_EQ(norm_r, norm_s) << "step " << step;
+    if (step == 0) EXPECT_GT(norm_r, 0.5);  // clipped
+    opt_r.step();
+    AdamStep(opt_s, 2);
+    for (std::size_t i = 0; i < pr.size(); ++i) {
+      EXPECT_TRUE(torch::equal(pr[i].grad(), ps[i].grad())) << "step " << step << " gradient " << i;
+      EXPECT_TRUE(torch::equal(pr[i], ps[i])) << "step " << step << " parameter " << i;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace vp::learning
