@@ -39,6 +39,12 @@ void RunAs(const CallerState& caller, const std::function<void(int k)>& fn, int 
   }
 }
 
+void Pause() {
+#if defined(__x86_64__)
+  __builtin_ia32_pause();
+#endif
+}
+
 // Shard threads kept between calls: a minibatch runs several short parallel sections, and
 // starting a thread for each cost more than some of them. Workers wait for the next section
 // spinning briefly, then asleep. One caller at a time; a call that finds the pool busy (from
@@ -69,7 +75,13 @@ class ShardPool {
     }
     wake_.notify_all();
     RunAs(caller_, fn, 0, &(*errors)[0]);
-    while (pending_.load() > 0) std::this_thread::yield();
+    for (int spin = 0; pending_.load() > 0; ++spin) {
+      if (spin < 20000) {
+        Pause();
+      } else {
+        std::this_thread::yield();
+      }
+    }
     return true;
   }
 
@@ -78,11 +90,7 @@ class ShardPool {
     std::uint64_t seen = 0;
     for (;;) {
       // Spin a little (the next section usually follows within microseconds), then sleep.
-      for (int spin = 0; spin < 20000 && generation_.load() == seen; ++spin) {
-#if defined(__x86_64__)
-        __builtin_ia32_pause();
-#endif
-      }
+      for (int spin = 0; spin < 20000 && generation_.load() == seen; ++spin) Pause();
       std::unique_lock<std::mutex> lock(mutex_);
       wake_.wait(lock, [&] { return generation_.load() != seen; });
       // The latest section, read whole: one this worker slept through needed no shard of it
