@@ -1,10 +1,13 @@
 #include "learning/data_parallel.h"
 
+#include <ATen/Parallel.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <condition_variable>
 #include <exception>
+#include <future>
 #include <mutex>
 #include <thread>
 
@@ -20,19 +23,15 @@ std::int64_t ShardPlan::begin(int k) const {
 
 namespace {
 
-// Thread-local state a shard thread takes over from the caller: gradient mode, and OpenMP's
-// thread count (an ICV of the calling thread: a new thread would start from one per core and
-// fight its sibling shard).
+// Thread-local state a shard takes over from its caller: the gradient mode.
 struct CallerState {
   bool grad_mode = torch::GradMode::is_enabled();
-  int intra_op_threads = torch::get_num_threads();
 };
 
 void RunAs(const CallerState& caller, const std::function<void(int k)>& fn, int k,
            std::exception_ptr* error) {
   try {
     torch::AutoGradMode mode(caller.grad_mode);
-    if (torch::get_num_threads() != caller.intra_op_threads) torch::set_num_threads(caller.intra_op_threads);
     fn(k);
   } catch (...) {
     *error = std::current_exception();
@@ -46,9 +45,13 @@ void Pause() {
 }
 
 // Shard threads kept between calls: a minibatch runs several short parallel sections, and
-// starting a thread for each cost more than some of them. Workers wait for the next section
-// spinning briefly, then asleep. One caller at a time; a call that finds the pool busy (from
-// another thread, or nested) starts threads of its own.
+// starting a thread for each cost more than some of them. It also keeps LibTorch's per-thread
+// start-up out of the sections: a thread's first parallel operation sets the intra-op thread
+// count again, process-wide (at::init_num_threads), and done beside a running shard that
+// corrupted the heap now and then (training with 2 threads aborted in cloning, 1 run in 2).
+// Workers are started one at a time while no shard runs, and wait for the next section
+// spinning briefly, then asleep. One caller at a time: a call that finds the pool busy (from
+// another thread, or nested) runs its shards one after the other itself, with the same result.
 class ShardPool {
  public:
   static ShardPool& Get() {
@@ -61,8 +64,17 @@ class ShardPool {
     if (!busy.owns_lock()) return false;
     while (static_cast<int>(workers_.size()) < shards - 1) {
       const int k = static_cast<int>(workers_.size()) + 1;
-      workers_.emplace_back([this, k] { Work(k); });
+      std::promise<void> ready;
+      std::future<void> started = ready.get_future();
+      workers_.emplace_back([this, k, &ready] {
+        // LibTorch's per-thread initialisation, which its first parallel_for would do (the
+        // flag is one per thread, shared with libtorch: a GNU-unique symbol).
+        at::internal::lazy_init_num_threads();
+        ready.set_value();
+        Work(k);
+      });
       workers_.back().detach();
+      started.wait();
     }
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -128,13 +140,17 @@ void RunShards(int shards, const std::function<void(int k)>& fn) {
     return;
   }
   std::vector<std::exception_ptr> errors(shards);
-  if (!ShardPool::Get().TryRun(shards, fn, &errors)) {
+  // A shard's own RunShards (nested: the pool is this call's) runs serially, as does a call
+  // that finds the pool busy with another thread's.
+  thread_local bool in_shard = false;
+  struct Section {
+    bool outer = in_shard;
+    Section() { in_shard = true; }
+    ~Section() { in_shard = outer; }
+  } section;
+  if (section.outer || !ShardPool::Get().TryRun(shards, fn, &errors)) {
     const CallerState caller;
-    std::vector<std::thread> threads;
-    threads.reserve(shards - 1);
-    for (int k = 1; k < shards; ++k) threads.emplace_back([&, k] { RunAs(caller, fn, k, &errors[k]); });
-    RunAs(caller, fn, 0, &errors[0]);
-    for (std::thread& t : threads) t.join();
+    for (int k = 0; k < shards; ++k) RunAs(caller, fn, k, &errors[k]);
   }
   for (const std::exception_ptr& e : errors) {
     if (e) std::rethrow_exception(e);

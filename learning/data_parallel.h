@@ -32,9 +32,11 @@ class ShardPlan {
   int shards_;
 };
 
-/// Runs fn(k) for every shard k: shard 0 on the calling thread, the others on threads of their
-/// own, and waits for all. Gradient mode is the caller's on every thread. The first exception
-/// (lowest k) is rethrown after all have finished.
+/// Runs fn(k) for every shard k: shard 0 on the calling thread, the others on threads kept for
+/// the purpose, and waits for all. Gradient mode is the caller's on every thread. A call made
+/// inside a shard, or while another thread's call runs, runs its shards one after the other on
+/// the calling thread (the same result). The first exception (lowest k) is rethrown after all
+/// have finished.
 void RunShards(int shards, const std::function<void(int k)>& fn);
 
 /// Gradients of `loss` with respect to `params` (undefined for a parameter the loss does not

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
 
 namespace vp::learning {
 namespace {
@@ -204,6 +205,25 @@ TEST(ShardPlanTest, ContiguousNearEqualPartsNeverEmpty) {
   EXPECT_EQ(ShardPlan(1, 4).count(), 1);  // never more parts than rows
   EXPECT_EQ(ShardPlan(0, 2).count(), 1);
   EXPECT_EQ(ShardPlan(0, 2).size(0), 0);
+}
+
+// A shard's own RunShards runs its shards in turn on its thread; every shard runs once, in
+// the pool's threads or not, and exceptions still come back to the caller.
+TEST(RunShardsTest, NestedCallsRunEveryShardOnce) {
+  std::vector<int> runs(6, 0);
+  for (int round = 0; round < 3; ++round) {
+    RunShards(2, [&](int k) { RunShards(3, [&](int j) { ++runs[3 * k + j]; }); });
+  }
+  EXPECT_EQ(runs, std::vector<int>(6, 3));
+  EXPECT_THROW(RunShards(2, [](int k) {
+                 if (k == 1) throw std::runtime_error("shard 1");
+               }),
+               std::runtime_error);
+  int after = 0;
+  RunShards(2, [&](int k) {
+    if (k == 1) after = 1;
+  });
+  EXPECT_EQ(after, 1);  // the pool still works after an exception
 }
 
 // Every parameter after one PPO epoch with the minibatches split into `shards` threads.
