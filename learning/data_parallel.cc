@@ -7,7 +7,6 @@
 #include <cmath>
 #include <condition_variable>
 #include <exception>
-#include <future>
 #include <mutex>
 #include <thread>
 
@@ -48,7 +47,7 @@ void Pause() {
 // starting a thread for each cost more than some of them. It also keeps LibTorch's per-thread
 // start-up out of the sections: a thread's first parallel operation sets the intra-op thread
 // count again, process-wide (at::init_num_threads), and done beside a running shard that
-// corrupted the heap now and then (training with 2 threads aborted in cloning, 1 run in 2).
+// corrupted the heap now and then (training with 2 threads aborted in cloning in 3 of 6 runs).
 // Workers are started one at a time while no shard runs, and wait for the next section
 // spinning briefly, then asleep. One caller at a time: a call that finds the pool busy (from
 // another thread, or nested) runs its shards one after the other itself, with the same result.
@@ -64,17 +63,15 @@ class ShardPool {
     if (!busy.owns_lock()) return false;
     while (static_cast<int>(workers_.size()) < shards - 1) {
       const int k = static_cast<int>(workers_.size()) + 1;
-      std::promise<void> ready;
-      std::future<void> started = ready.get_future();
-      workers_.emplace_back([this, k, &ready] {
+      workers_.emplace_back([this, k] {
         // LibTorch's per-thread initialisation, which its first parallel_for would do (the
         // flag is one per thread, shared with libtorch: a GNU-unique symbol).
         at::internal::lazy_init_num_threads();
-        ready.set_value();
+        started_.fetch_add(1);
         Work(k);
       });
       workers_.back().detach();
-      started.wait();
+      while (started_.load() < k) std::this_thread::yield();
     }
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -128,6 +125,7 @@ class ShardPool {
   std::vector<std::exception_ptr>* errors_ = nullptr;
   CallerState caller_;
   int shards_ = 0;
+  std::atomic<int> started_{0};  // workers past their initialisation
   std::atomic<int> pending_{0};
   std::atomic<std::uint64_t> generation_{0};
 };
