@@ -49,7 +49,7 @@ void Pause() {
 // count again, process-wide (at::init_num_threads), and done beside a running shard that
 // corrupted the heap now and then (training with 2 threads aborted in cloning in 3 of 6 runs).
 // Workers are started one at a time while no shard runs, and wait for the next section
-// spinning briefly, then asleep. One caller at a time: a call that finds the pool busy (from
+// spinning briefly, then asleep; so does the caller for its section's other shards. One caller at a time: a call that finds the pool busy (from
 // another thread, or nested) runs its shards one after the other itself, with the same result.
 class ShardPool {
  public:
@@ -84,12 +84,10 @@ class ShardPool {
     }
     wake_.notify_all();
     RunAs(caller_, fn, 0, &(*errors)[0]);
-    for (int spin = 0; pending_.load() > 0; ++spin) {
-      if (spin < 20000) {
-        Pause();
-      } else {
-        std::this_thread::yield();
-      }
+    for (int spin = 0; spin < 20000 && pending_.load() > 0; ++spin) Pause();
+    if (pending_.load() > 0) {
+      std::unique_lock<std::mutex> lock(mutex_);
+      done_.wait(lock, [&] { return pending_.load() == 0; });
     }
     return true;
   }
@@ -112,14 +110,18 @@ class ShardPool {
       lock.unlock();
       if (k < shards) {
         RunAs(caller, *fn, k, error);
-        pending_.fetch_sub(1);
+        if (pending_.fetch_sub(1) == 1) {
+          std::lock_guard<std::mutex> done(mutex_);  // the caller may be about to wait
+          done_.notify_one();
+        }
       }
     }
   }
 
   std::mutex busy_;   // held by the one call in flight
   std::mutex mutex_;  // guards the section's fields below and the sleepers' wait
-  std::condition_variable wake_;
+  std::condition_variable wake_;  // a new section
+  std::condition_variable done_;  // the section's last worker shard finished
   std::vector<std::thread> workers_;  // worker k runs shard k
   const std::function<void(int k)>* fn_ = nullptr;
   std::vector<std::exception_ptr>* errors_ = nullptr;
@@ -165,19 +167,20 @@ std::vector<torch::Tensor> Gradients(const torch::Tensor& loss, const std::vecto
 
 namespace {
 
-// fn(i) for every i in [0, n), split over `threads` contiguous ranges of near-equal total
-// cost(i), each range on a shard thread.
+// fn(i) for every i in [0, n), split over up to `threads` contiguous ranges, each cut where
+// the running total of cost(i) comes closest to its share; each range on a shard thread.
 void ForEachSplit(int n, int threads, const std::function<std::int64_t(int)>& cost,
                   const std::function<void(int)>& fn) {
   threads = std::max(1, std::min(threads, n));
   std::vector<int> bounds = {0};
   if (threads > 1) {
-    std::int64_t total = 0;
-    for (int i = 0; i < n; ++i) total += cost(i);
-    std::int64_t sum = 0;
-    for (int i = 0; i < n && static_cast<int>(bounds.size()) < threads; ++i) {
-      sum += cost(i);
-      if (sum * threads >= total * static_cast<std::int64_t>(bounds.size())) bounds.push_back(i + 1);
+    std::vector<std::int64_t> prefix(n + 1, 0);
+    for (int i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + cost(i);
+    for (int j = 1; j < threads; ++j) {
+      const double target = double(prefix[n]) * j / threads;
+      int cut = bounds.back() + 1;
+      while (cut < n && std::abs(double(prefix[cut + 1]) - target) <= std::abs(double(prefix[cut]) - target)) ++cut;
+      if (cut < n) bounds.push_back(cut);  // no empty range
     }
   }
   bounds.push_back(n);
@@ -232,7 +235,10 @@ void AdamStep(torch::optim::Adam& opt, int threads) {
   torch::NoGradGuard no_grad;
   for (auto& group : opt.param_groups()) {
     const auto& options = static_cast<const torch::optim::AdamOptions&>(group.options());
-    TORCH_CHECK(options.weight_decay() == 0.0 && !options.amsgrad(), "AdamStep: plain Adam only");
+    if (options.weight_decay() != 0.0 || options.amsgrad()) {
+      opt.step();  // not the trainer's Adam (a restored checkpoint may ask for it): the library's
+      return;
+    }
     const std::vector<torch::Tensor>& params = group.params();
     // States are created here, before the threads: the optimiser's map is not thread-safe.
     std::vector<torch::optim::AdamParamState*> states(params.size(), nullptr);

@@ -1,6 +1,7 @@
 #include "learning/policy_inference.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 // The BLAS LibTorch itself calls for its matrix products (Fortran interface).
@@ -170,11 +171,12 @@ void PolicyInference::Forward(const core::Observation& obs, const std::vector<in
       std::copy(&ego_[r * kEgo], &ego_[(r + 1) * kEgo], row);
       float* pooled = row + kEgo;  // zeros
       if (config_.pooling == Pooling::kMax) {
-        // scatter_reduce "amax" without self: the max over the set; an empty set stays zero.
+        // scatter_reduce "amax" without self: the max over the set, a NaN kept once met; an
+        // empty set stays zero.
         for (int k = 0; k < counts_[r]; ++k, ++e) {
           for (int j = 0; j < emb; ++j) {
             const float h = embedding_[e * emb + j];
-            pooled[j] = k == 0 ? h : std::max(pooled[j], h);
+            pooled[j] = k == 0 || std::isnan(h) ? h : std::max(pooled[j], h);
           }
         }
       } else {

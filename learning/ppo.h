@@ -101,7 +101,9 @@ struct PpoStats {
 struct PhaseTimes {
   double simulate = 0.0;  ///< core::Step of the rollout's environments
   double observe = 0.0;   ///< building the agents' observations
-  double infer = 0.0;     ///< the rollout's batched forward passes and action sampling
+  double infer = 0.0;     ///< the rollout's batched forward passes, action sampling, log-probabilities
+  // With rollouts flown in parts side by side, their wall time is shared out over simulate,
+  // observe and infer in the parts' own proportions.
   double forward = 0.0;   ///< PPO update: forward pass and loss
   double backward = 0.0;  ///< PPO update: backward pass and gradient clipping
   double optimise = 0.0;  ///< PPO update: Adam steps

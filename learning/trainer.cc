@@ -165,7 +165,9 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
       out->done[base + r] = status == core::UavStatus::kSuccess || status == core::UavStatus::kCollided;
     }
   }
-  // The samples' log-probabilities, all at once (row by row the same bits).
+  // The samples' log-probabilities, all at once (row by row the same bits), and the
+  // bootstrap values below: inference too.
+  auto t = Clock::now();
   const auto n = static_cast<std::int64_t>(means.size() / 3);
   const torch::Tensor logp = GaussianLogProb(torch::from_blob(out->actions.data() + 3 * first_sample, {n, 3}),
                                              torch::from_blob(means.data(), {n, 3}), net->log_std)
@@ -188,6 +190,7 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
     policy.Forward(final_obs, rows, &mean, &value);
     for (std::size_t k = 0; k < cut.size(); ++k) out->bootstrap[cut[k]] = value[k];
   }
+  times->infer += Seconds(t, &t);
   for (int e = 0; e < count; ++e) {
     double total = 0.0;
     for (const core::UavState& u : env.state(e).uavs) {

@@ -91,10 +91,30 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"dream_sum", EncoderKind::kDeepSet, Pooling::kSum, false, false},
                       Case{"dream_max", EncoderKind::kDeepSet, Pooling::kMax, false, false},
                       Case{"dream_canonical", EncoderKind::kDeepSet, Pooling::kMean, true, false},
+                      Case{"dream_canonical_sum", EncoderKind::kDeepSet, Pooling::kSum, true, false},
+                      Case{"dream_canonical_max", EncoderKind::kDeepSet, Pooling::kMax, true, false},
                       Case{"nno", EncoderKind::kNno, Pooling::kMean, false, false},
                       Case{"nno_presence", EncoderKind::kNno, Pooling::kMean, false, true},
                       Case{"nno_canonical_presence", EncoderKind::kNno, Pooling::kMean, true, true}),
     [](const ::testing::TestParamInfo<Case>& info) { return info.param.name; });
+
+// No agents at all: empty outputs (a step after every UAV has landed).
+TEST(PolicyInferenceEmptyTest, NoAgents) {
+  torch::NoGradGuard no_grad;
+  core::Observation obs;
+  obs.Clear();
+  for (EncoderKind kind : {EncoderKind::kDeepSet, EncoderKind::kNno}) {
+    NetConfig config;
+    config.encoder = kind;
+    config.canonical_frame = true;
+    PolicyNet net(config);
+    PolicyInference fast(net);
+    std::vector<float> mean = {1.0f}, value = {1.0f};
+    fast.Forward(obs, {}, &mean, &value);
+    EXPECT_TRUE(mean.empty()) << ToString(kind);
+    EXPECT_TRUE(value.empty()) << ToString(kind);
+  }
+}
 
 // A UAV that sees nothing: DeepSet's zero embedding, NNO's empty slots.
 TEST(PolicyInferenceEmptyTest, AnAgentWithoutEntities) {
