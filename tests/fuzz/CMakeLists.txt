@@ -27,6 +27,7 @@ if(TARGET vp::learning)
   list(TRANSFORM learning_sources PREPEND "${learning_dir}/")
   get_target_property(learning_libs vp_learning LINK_LIBRARIES)
   find_package(ZLIB REQUIRED)  # in learning_libs; imported targets are per directory
+  find_package(BLAS REQUIRED)  # likewise (PolicyInference's sgemm)
   add_library(vp_fuzz_learning STATIC ${learning_sources})
   target_include_directories(vp_fuzz_learning PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(vp_fuzz_learning PUBLIC ${learning_libs})
