@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <numeric>
 #include <sstream>
 
 namespace vp::learning {
@@ -16,10 +15,8 @@ namespace {
 
 class LearnedController : public core::Controller {
  public:
-  LearnedController(std::string name, PolicyNet net)
-      : name_(std::move(name)), net_(std::move(net)), policy_(net_) {
-    net_->eval();
-    options_.sensing_range = net_->config().sensing_range;
+  LearnedController(std::string name, PolicyNet net) : name_(std::move(name)), policy_(net) {
+    options_.sensing_range = net->config().sensing_range;
   }
 
   std::string name() const override { return name_; }
@@ -44,9 +41,7 @@ class LearnedController : public core::Controller {
       if (state.uavs[i].active()) core::AppendAgentObservation(model, state, i, &obs_, options_);
     }
     if (obs_.num_agents == 0) return;
-    rows_.resize(obs_.num_agents);
-    std::iota(rows_.begin(), rows_.end(), 0);
-    policy_.Forward(obs_, rows_, &mean_, &value_);
+    policy_.Forward(obs_, &mean_, &value_);
     const float* m = mean_.data();
     const double a_max = model.config().a_max;
     for (int a = 0; a < obs_.num_agents; ++a) {
@@ -71,9 +66,7 @@ class LearnedController : public core::Controller {
 
  private:
   std::string name_;
-  PolicyNet net_;
-  PolicyInference policy_;  // the net's forward pass, same bits
-  std::vector<int> rows_;
+  PolicyInference policy_;  // the policy's forward pass (the LibTorch net's bits)
   std::vector<float> mean_, value_;
   core::ObservationOptions options_;
   core::Observation obs_;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 
 // The BLAS LibTorch itself calls for its matrix products (Fortran interface).
 extern "C" void sgemm_(const char* transa, const char* transb, const int* m, const int* n,
@@ -106,6 +107,13 @@ void PolicyInference::RunMlp(const Mlp& mlp, const float* x, int n, std::vector<
 
 void PolicyInference::RotateOutputBack(float* mean, int n) const {
   for (int r = 0; r < n; ++r) QuarterTurn(quadrant_[r], +1).Apply(mean + 3 * r);
+}
+
+void PolicyInference::Forward(const core::Observation& obs, std::vector<float>* mean,
+                              std::vector<float>* value) {
+  all_rows_.resize(obs.num_agents);
+  std::iota(all_rows_.begin(), all_rows_.end(), 0);
+  Forward(obs, all_rows_, mean, value);
 }
 
 void PolicyInference::Forward(const core::Observation& obs, const std::vector<int>& rows,

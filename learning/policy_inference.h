@@ -25,6 +25,8 @@ class PolicyInference {
   /// Gaussian means (rows x 3) and values (rows) of agent rows `rows` of `obs`.
   void Forward(const core::Observation& obs, const std::vector<int>& rows, std::vector<float>* mean,
                std::vector<float>* value);
+  /// The same for every agent row of `obs`.
+  void Forward(const core::Observation& obs, std::vector<float>* mean, std::vector<float>* value);
 
  private:
   struct Layer {
@@ -43,7 +45,7 @@ class PolicyInference {
   std::vector<float> ego_mean_, ego_std_, ent_mean_, ent_std_;
   // Scratch, kept between calls.
   std::vector<float> ego_, entities_, head_, hidden_a_, hidden_b_, phi_in_, embedding_;
-  std::vector<int> counts_, quadrant_;
+  std::vector<int> counts_, quadrant_, all_rows_;
 };
 
 }  // namespace vp::learning

@@ -85,7 +85,7 @@ void Project(float* a, double a_max) {
 
 // The net's forward pass on `rows` of `obs` (a whole rollout's, re-evaluated), split into up to
 // `shards` run side by side and concatenated in row order. Below kMinRowsPerShard rows a part
-// costs more in per-operation overhead and thread start than it saves.
+// costs more in per-operation overhead than it saves.
 constexpr std::int64_t kMinRowsPerShard = 128;
 
 std::pair<torch::Tensor, torch::Tensor> ShardedForward(PolicyNet& net, const core::Observation& obs,
@@ -185,9 +185,7 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
     }
   }
   if (!cut.empty()) {
-    std::vector<int> rows(cut.size());
-    std::iota(rows.begin(), rows.end(), 0);
-    policy.Forward(final_obs, rows, &mean, &value);
+    policy.Forward(final_obs, &mean, &value);
     for (std::size_t k = 0; k < cut.size(); ++k) out->bootstrap[cut[k]] = value[k];
   }
   times->infer += Seconds(t, &t);
@@ -1317,7 +1315,6 @@ double LocalTrainer::ValidationSuccess(const core::Model& model, std::uint64_t s
   core::StepResult result;
   std::int64_t missions = 0, successes = 0;
   PolicyInference policy(net);
-  std::vector<int> rows;
   std::vector<float> mean, value;
   for (std::int64_t episode = first; episode < first + count; ++episode) {
     core::EpisodeState state;
@@ -1326,9 +1323,7 @@ double LocalTrainer::ValidationSuccess(const core::Model& model, std::uint64_t s
       core::BuildObservation(model, state, &obs, options);
       for (core::Vec3& a : actions) a.setZero();
       if (obs.num_agents > 0) {
-        rows.resize(obs.num_agents);
-        std::iota(rows.begin(), rows.end(), 0);
-        policy.Forward(obs, rows, &mean, &value);
+        policy.Forward(obs, &mean, &value);
         const float* m = mean.data();
         for (int r = 0; r < obs.num_agents; ++r) {
           float a[3] = {m[3 * r], m[3 * r + 1], m[3 * r + 2]};
