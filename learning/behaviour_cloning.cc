@@ -20,6 +20,8 @@ BcReport BehaviourClone(PolicyNet& net, const DemoSet& demos, const TrainConfig&
   torch::optim::Adam opt(params, torch::optim::AdamOptions(config.bc_learning_rate));
   std::vector<int> order(demos.size());
   std::iota(order.begin(), order.end(), 0);
+  const PolicyInputBuilder input_builder(net);  // the statistics do not move while fitting
+  std::vector<PolicyInputs> inputs(std::max(config.threads, 1));
   for (int epoch = 0; epoch < config.bc_epochs; ++epoch) {
     rng->Shuffle(order.begin(), order.end());
     double sum = 0.0;
@@ -37,8 +39,8 @@ BcReport BehaviourClone(PolicyNet& net, const DemoSet& demos, const TrainConfig&
       std::vector<std::vector<torch::Tensor>> grads(plan.count());
       RunShards(plan.count(), [&](int k) {
         const std::int64_t b = plan.begin(k), e = plan.end(k);
-        const torch::Tensor mean =
-            net->Forward(MakeBatch(demos.obs, std::vector<int>(rows.begin() + b, rows.begin() + e))).first;
+        input_builder.Build(demos.obs, std::vector<int>(rows.begin() + b, rows.begin() + e), &inputs[k]);
+        const torch::Tensor mean = net->Forward(inputs[k]).first;
         torch::Tensor loss = (mean - torch::from_blob(target.data() + 3 * b, {e - b, 3})).pow(2).sum(1).mean();
         losses[k] = loss.item<double>();
         if (plan.count() > 1) loss = loss * (double(e - b) / double(rows.size()));

@@ -53,16 +53,101 @@ struct QuarterTurn {
 
 }  // namespace
 
-PolicyInference::PolicyInference(PolicyNet& net) : config_(net->config()) {
+PolicyInputBuilder::PolicyInputBuilder(PolicyNet& net) : config_(net->config()) {
   torch::NoGradGuard no_grad;
-  if (config_.encoder == EncoderKind::kDeepSet) phi_ = CopyMlp(net->phi_);
-  actor_ = CopyMlp(net->actor_);
-  critic_ = CopyMlp(net->critic_);
   // The same conversions as NormEgo / NormEntities, so the same floats.
   ego_mean_ = ToFloats(net->ego_mean_);
   ego_std_ = ToFloats((net->ego_var_ + 1e-8).sqrt());
   ent_mean_ = ToFloats(net->ent_mean_);
   ent_std_ = ToFloats((net->ent_var_ + 1e-8).sqrt());
+}
+
+void PolicyInputBuilder::Build(const core::Observation& obs, const std::vector<int>& rows,
+                               PolicyInputs* out) const {
+  const int n = static_cast<int>(rows.size());
+  constexpr int kEgo = core::kEgoFeatures, kEnt = core::kEntityFeatures;
+  out->rows = n;
+  std::vector<float>& ego = out->ego;
+  std::vector<float>& entities = out->entities;
+  std::vector<float>& counts = out->counts;
+  ego.resize(static_cast<std::size_t>(n) * kEgo);
+  counts.resize(n);
+  entities.clear();
+  for (int r = 0; r < n; ++r) {
+    const int a = rows[r];
+    const int count = obs.num_entities(a);
+    std::copy(obs.ego_of(a), obs.ego_of(a) + kEgo, ego.begin() + std::size_t(r) * kEgo);
+    counts[r] = static_cast<float>(count);
+    if (count > 0) entities.insert(entities.end(), obs.entity(a, 0), obs.entity(a, 0) + count * kEnt);
+  }
+  const std::size_t num_entities = entities.size() / kEnt;
+
+  out->quadrant.clear();
+  if (config_.canonical_frame) {
+    std::vector<float> dx(n), dy(n);
+    for (int r = 0; r < n; ++r) {
+      dx[r] = ego[r * kEgo + 0] + ego[r * kEgo + 3];
+      dy[r] = ego[r * kEgo + 1] + ego[r * kEgo + 4];
+    }
+    const torch::Tensor q = DestinationQuadrant(torch::from_blob(dx.data(), {n}), torch::from_blob(dy.data(), {n}))
+                                .contiguous();
+    out->quadrant.assign(q.data_ptr<std::int64_t>(), q.data_ptr<std::int64_t>() + n);
+    float* e = entities.data();
+    for (int r = 0; r < n; ++r) {
+      const QuarterTurn into(static_cast<int>(out->quadrant[r]), -1);
+      for (int col : {0, 3, 6}) into.Apply(&ego[r * kEgo + col]);
+      for (int k = 0; k < static_cast<int>(counts[r]); ++k, e += kEnt) {
+        for (int col : {ef::kRelativePosition, ef::kRelativeVelocity, ef::kAxis}) into.Apply(e + col);
+        // A cylinder's axis has no sign (ToCanonical): first nonzero component positive.
+        float* axis = e + ef::kAxis;
+        const bool flip = axis[0] < 0 || (axis[0] == 0 && axis[1] < 0) ||
+                          (axis[0] == 0 && axis[1] == 0 && axis[2] < 0);
+        const float sign = 1.0f - 2.0f * (flip ? 1.0f : 0.0f);
+        for (int d = 0; d < 3; ++d) axis[d] = axis[d] * sign;
+      }
+    }
+  }
+  Normalise(ego_mean_, ego_std_, kEgo, ego.data(), n);
+  Normalise(ent_mean_, ent_std_, kEnt, entities.data(), num_entities);
+
+  if (config_.encoder == EncoderKind::kDeepSet) {
+    // The encoder's input per entity: its row's own state beside the entity's features.
+    constexpr int width = kOwnState + kEnt;
+    out->phi_in.resize(num_entities * width);
+    out->entity_row.resize(num_entities);
+    std::size_t e = 0;
+    for (int r = 0; r < n; ++r) {
+      for (int k = 0; k < static_cast<int>(counts[r]); ++k, ++e) {
+        float* row = &out->phi_in[e * width];
+        std::copy(&ego[r * kEgo + 3], &ego[r * kEgo + 3 + kOwnState], row);
+        std::copy(&entities[e * kEnt], &entities[(e + 1) * kEnt], row + kOwnState);
+        out->entity_row[e] = r;
+      }
+    }
+  } else {
+    // NNO: slot j holds the j-th nearest entity (with its presence flag), zeros past the set.
+    const int k_max = config_.nno_k, width = kEnt + (config_.nno_presence ? 1 : 0);
+    const int head_width = kEgo + k_max * width;
+    out->nno_head.assign(static_cast<std::size_t>(n) * head_width, 0.0f);
+    std::size_t e = 0;
+    for (int r = 0; r < n; ++r) {
+      float* row = &out->nno_head[std::size_t(r) * head_width];
+      std::copy(&ego[r * kEgo], &ego[(r + 1) * kEgo], row);
+      for (int k = 0; k < static_cast<int>(counts[r]); ++k, ++e) {
+        if (k >= k_max) continue;
+        float* slot = row + kEgo + k * width;
+        std::copy(&entities[e * kEnt], &entities[(e + 1) * kEnt], slot);
+        if (config_.nno_presence) slot[kEnt] = 1.0f;
+      }
+    }
+  }
+}
+
+PolicyInference::PolicyInference(PolicyNet& net) : config_(net->config()), inputs_builder_(net) {
+  torch::NoGradGuard no_grad;
+  if (config_.encoder == EncoderKind::kDeepSet) phi_ = CopyMlp(net->phi_);
+  actor_ = CopyMlp(net->actor_);
+  critic_ = CopyMlp(net->critic_);
 }
 
 PolicyInference::Mlp PolicyInference::CopyMlp(torch::nn::Sequential& net) {
@@ -106,7 +191,7 @@ void PolicyInference::RunMlp(const Mlp& mlp, const float* x, int n, std::vector<
 }
 
 void PolicyInference::RotateOutputBack(float* mean, int n) const {
-  for (int r = 0; r < n; ++r) QuarterTurn(quadrant_[r], +1).Apply(mean + 3 * r);
+  for (int r = 0; r < n; ++r) QuarterTurn(static_cast<int>(inputs_.quadrant[r]), +1).Apply(mean + 3 * r);
 }
 
 void PolicyInference::Forward(const core::Observation& obs, std::vector<float>* mean,
@@ -118,70 +203,26 @@ void PolicyInference::Forward(const core::Observation& obs, std::vector<float>* 
 
 void PolicyInference::Forward(const core::Observation& obs, const std::vector<int>& rows,
                               std::vector<float>* mean, std::vector<float>* value) {
-  const int n = static_cast<int>(rows.size());
-  constexpr int kEgo = core::kEgoFeatures, kEnt = core::kEntityFeatures;
-  ego_.resize(static_cast<std::size_t>(n) * kEgo);
-  counts_.resize(n);
-  entities_.clear();
-  for (int r = 0; r < n; ++r) {
-    const int a = rows[r];
-    std::copy(obs.ego_of(a), obs.ego_of(a) + kEgo, ego_.begin() + std::size_t(r) * kEgo);
-    counts_[r] = obs.num_entities(a);
-    if (counts_[r] > 0) entities_.insert(entities_.end(), obs.entity(a, 0), obs.entity(a, 0) + counts_[r] * kEnt);
-  }
-  const std::size_t num_entities = entities_.size() / kEnt;
-
-  if (config_.canonical_frame) {
-    std::vector<float> dx(n), dy(n);
-    for (int r = 0; r < n; ++r) {
-      dx[r] = ego_[r * kEgo + 0] + ego_[r * kEgo + 3];
-      dy[r] = ego_[r * kEgo + 1] + ego_[r * kEgo + 4];
-    }
-    const torch::Tensor q = DestinationQuadrant(torch::from_blob(dx.data(), {n}), torch::from_blob(dy.data(), {n}))
-                                .contiguous();
-    quadrant_.assign(q.data_ptr<std::int64_t>(), q.data_ptr<std::int64_t>() + n);
-    float* e = entities_.data();
-    for (int r = 0; r < n; ++r) {
-      const QuarterTurn into(quadrant_[r], -1);
-      for (int col : {0, 3, 6}) into.Apply(&ego_[r * kEgo + col]);
-      for (int k = 0; k < counts_[r]; ++k, e += kEnt) {
-        for (int col : {ef::kRelativePosition, ef::kRelativeVelocity, ef::kAxis}) into.Apply(e + col);
-        // A cylinder's axis has no sign (ToCanonical): first nonzero component positive.
-        float* axis = e + ef::kAxis;
-        const bool flip = axis[0] < 0 || (axis[0] == 0 && axis[1] < 0) ||
-                          (axis[0] == 0 && axis[1] == 0 && axis[2] < 0);
-        const float sign = 1.0f - 2.0f * (flip ? 1.0f : 0.0f);
-        for (int d = 0; d < 3; ++d) axis[d] = axis[d] * sign;
-      }
-    }
-  }
-  Normalise(ego_mean_, ego_std_, kEgo, ego_.data(), n);
-  Normalise(ent_mean_, ent_std_, kEnt, entities_.data(), num_entities);
-
-  int head_width = 0;
+  inputs_builder_.Build(obs, rows, &inputs_);
+  const PolicyInputs& in = inputs_;
+  const int n = static_cast<int>(in.rows);
+  constexpr int kEgo = core::kEgoFeatures;
+  const float* head = in.nno_head.data();
   if (config_.encoder == EncoderKind::kDeepSet) {
-    const int emb = config_.embedding, width = kOwnState + kEnt;
-    phi_in_.resize(num_entities * width);
+    const int emb = config_.embedding;
+    RunMlp(phi_, in.phi_in.data(), static_cast<int>(in.entity_row.size()), &embedding_);
+    const int head_width = kEgo + emb;
+    head_.assign(static_cast<std::size_t>(n) * head_width, 0.0f);
     std::size_t e = 0;
     for (int r = 0; r < n; ++r) {
-      for (int k = 0; k < counts_[r]; ++k, ++e) {
-        float* row = &phi_in_[e * width];
-        std::copy(&ego_[r * kEgo + 3], &ego_[r * kEgo + 3 + kOwnState], row);
-        std::copy(&entities_[e * kEnt], &entities_[(e + 1) * kEnt], row + kOwnState);
-      }
-    }
-    RunMlp(phi_, phi_in_.data(), static_cast<int>(num_entities), &embedding_);
-    head_width = kEgo + emb;
-    head_.assign(static_cast<std::size_t>(n) * head_width, 0.0f);
-    e = 0;
-    for (int r = 0; r < n; ++r) {
       float* row = &head_[std::size_t(r) * head_width];
-      std::copy(&ego_[r * kEgo], &ego_[(r + 1) * kEgo], row);
+      std::copy(&in.ego[r * kEgo], &in.ego[(r + 1) * kEgo], row);
       float* pooled = row + kEgo;  // zeros
+      const int count = static_cast<int>(in.counts[r]);
       if (config_.pooling == Pooling::kMax) {
         // scatter_reduce "amax" without self: the max over the set, a NaN kept once met; an
         // empty set stays zero.
-        for (int k = 0; k < counts_[r]; ++k, ++e) {
+        for (int k = 0; k < count; ++k, ++e) {
           for (int j = 0; j < emb; ++j) {
             const float h = embedding_[e * emb + j];
             pooled[j] = k == 0 || std::isnan(h) ? h : std::max(pooled[j], h);
@@ -189,34 +230,19 @@ void PolicyInference::Forward(const core::Observation& obs, const std::vector<in
         }
       } else {
         // index_add: the set's rows added in order onto zeros.
-        for (int k = 0; k < counts_[r]; ++k, ++e) {
+        for (int k = 0; k < count; ++k, ++e) {
           for (int j = 0; j < emb; ++j) pooled[j] = pooled[j] + embedding_[e * emb + j];
         }
         if (config_.pooling == Pooling::kMean) {
-          const float count = std::max(static_cast<float>(counts_[r]), 1.0f);
-          for (int j = 0; j < emb; ++j) pooled[j] = pooled[j] / count;
+          const float divisor = std::max(in.counts[r], 1.0f);
+          for (int j = 0; j < emb; ++j) pooled[j] = pooled[j] / divisor;
         }
       }
     }
-  } else {
-    // NNO: slot j holds the j-th nearest entity (with its presence flag), zeros past the set.
-    const int k_max = config_.nno_k, width = kEnt + (config_.nno_presence ? 1 : 0);
-    head_width = kEgo + k_max * width;
-    head_.assign(static_cast<std::size_t>(n) * head_width, 0.0f);
-    std::size_t e = 0;
-    for (int r = 0; r < n; ++r) {
-      float* row = &head_[std::size_t(r) * head_width];
-      std::copy(&ego_[r * kEgo], &ego_[(r + 1) * kEgo], row);
-      for (int k = 0; k < counts_[r]; ++k, ++e) {
-        if (k >= k_max) continue;
-        float* slot = row + kEgo + k * width;
-        std::copy(&entities_[e * kEnt], &entities_[(e + 1) * kEnt], slot);
-        if (config_.nno_presence) slot[kEnt] = 1.0f;
-      }
-    }
+    head = head_.data();
   }
-  RunMlp(actor_, head_.data(), n, mean);
-  RunMlp(critic_, head_.data(), n, value);
+  RunMlp(actor_, head, n, mean);
+  RunMlp(critic_, head, n, value);
   if (config_.canonical_frame) RotateOutputBack(mean->data(), n);
 }
 

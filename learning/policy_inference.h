@@ -14,9 +14,39 @@
 #include "core/observation.h"
 #include "learning/policy_net.h"
 
+#include <cstdint>
 #include <vector>
 
 namespace vp::learning {
+
+/// Agent rows of an observation as the layers' inputs: in the canonical frame (when the net has
+/// it), normalised, an NNO's slots filled. Both forward passes start from it: PolicyInference's
+/// and, for training, PolicyNetImpl::Forward(const PolicyInputs&).
+struct PolicyInputs {
+  std::int64_t rows = 0;
+  std::vector<float> ego;                ///< rows x kEgoFeatures
+  std::vector<float> entities;           ///< the rows' entities, concatenated, x kEntityFeatures
+  std::vector<float> counts;             ///< entities per row
+  std::vector<std::int64_t> quadrant;    ///< canonical frame: each row's (DestinationQuadrant)
+  std::vector<float> phi_in;             ///< DeepSet: entities x (6 + 15), [p_i, v_i, o_k]
+  std::vector<std::int64_t> entity_row;  ///< DeepSet: the row of each entity
+  std::vector<float> nno_head;           ///< NNO: rows x the head's input, [ego, slots]
+};
+
+/// A net's input side (its configuration and a snapshot of its normalisation statistics),
+/// computed as PolicyNetImpl::Forward(const ObsBatch&) computes it, bit for bit. Build is const:
+/// threads may share one builder.
+class PolicyInputBuilder {
+ public:
+  explicit PolicyInputBuilder(PolicyNet& net);
+
+  /// Agent rows `rows` of `obs` into `out` (its buffers reused).
+  void Build(const core::Observation& obs, const std::vector<int>& rows, PolicyInputs* out) const;
+
+ private:
+  NetConfig config_;
+  std::vector<float> ego_mean_, ego_std_, ent_mean_, ent_std_;
+};
 
 class PolicyInference {
  public:
@@ -41,11 +71,12 @@ class PolicyInference {
   void RotateOutputBack(float* mean, int n) const;
 
   NetConfig config_;
+  PolicyInputBuilder inputs_builder_;
   Mlp phi_, actor_, critic_;
-  std::vector<float> ego_mean_, ego_std_, ent_mean_, ent_std_;
   // Scratch, kept between calls.
-  std::vector<float> ego_, entities_, head_, hidden_a_, hidden_b_, phi_in_, embedding_;
-  std::vector<int> counts_, quadrant_, all_rows_;
+  PolicyInputs inputs_;
+  std::vector<float> head_, hidden_a_, hidden_b_, embedding_;
+  std::vector<int> all_rows_;
 };
 
 }  // namespace vp::learning

@@ -4,6 +4,7 @@
 #include "core/base/config_reader.h"
 #include "core/base/format.h"
 #include "learning/policy_file.h"
+#include "learning/policy_inference.h"
 
 #include <dlfcn.h>
 #ifdef __GLIBC__
@@ -222,22 +223,25 @@ torch::Tensor PolicyNetImpl::NormEntities(const torch::Tensor& entities) const {
 torch::Tensor PolicyNetImpl::Embed(const ObsBatch& batch) { return Pool(batch, NormEgo(batch.ego)); }
 
 torch::Tensor PolicyNetImpl::Pool(const ObsBatch& batch, const torch::Tensor& ego) {
-  const std::int64_t b = batch.size();
   const torch::Tensor ent = NormEntities(batch.entities);
   const torch::Tensor own = ego.index_select(0, batch.entity_agent).slice(1, 3, 3 + kOwnState);
-  const torch::Tensor h = phi_->forward(torch::cat({own, ent}, 1));
-  torch::Tensor pooled = torch::zeros({b, config_.embedding});
+  return PoolSets(phi_->forward(torch::cat({own, ent}, 1)), batch.entity_agent, batch.counts, batch.size());
+}
+
+torch::Tensor PolicyNetImpl::PoolSets(const torch::Tensor& h, const torch::Tensor& entity_row,
+                                      const torch::Tensor& counts, std::int64_t rows) const {
+  torch::Tensor pooled = torch::zeros({rows, config_.embedding});
   if (config_.pooling == Pooling::kMax) {
-    // An agent that sees nothing keeps the zero embedding (no -inf from an empty max).
+    // A row that sees nothing keeps the zero embedding (no -inf from an empty max).
     if (h.size(0) > 0) {
-      const auto index = batch.entity_agent.unsqueeze(1).expand_as(h);
+      const auto index = entity_row.unsqueeze(1).expand_as(h);
       pooled = pooled.scatter_reduce(0, index, h, "amax", /*include_self=*/false);
     }
   } else {
-    pooled = pooled.index_add(0, batch.entity_agent, h);
+    pooled = pooled.index_add(0, entity_row, h);
     if (config_.pooling == Pooling::kMean) {
       // Empty sets: 0 / 1 = the zero embedding, never NaN.
-      pooled = pooled / batch.counts.clamp_min(1.0).unsqueeze(1);
+      pooled = pooled / counts.clamp_min(1.0).unsqueeze(1);
     }
   }
   return pooled;
@@ -275,6 +279,27 @@ std::pair<torch::Tensor, torch::Tensor> PolicyNetImpl::Forward(const ObsBatch& b
   const torch::Tensor x = Features(canonical);
   // The action back in the world frame; the value is a scalar.
   return {RotateColumns(actor_->forward(x), quadrant, +1, {0}), critic_->forward(x).squeeze(1)};
+}
+
+std::pair<torch::Tensor, torch::Tensor> PolicyNetImpl::Forward(const PolicyInputs& in) {
+  // Views of the builder's buffers: inputs need no gradient, so nothing writes to them.
+  const auto view = [](const auto& v, std::initializer_list<std::int64_t> shape, torch::ScalarType type) {
+    using T = typename std::decay_t<decltype(v)>::value_type;
+    return v.empty() ? torch::empty(shape, type) : torch::from_blob(const_cast<T*>(v.data()), shape, type);
+  };
+  const std::int64_t n = in.rows;
+  torch::Tensor x;
+  if (config_.encoder == EncoderKind::kDeepSet) {
+    const auto e = static_cast<std::int64_t>(in.entity_row.size());
+    const torch::Tensor h = phi_->forward(view(in.phi_in, {e, kOwnState + core::kEntityFeatures}, torch::kFloat32));
+    const torch::Tensor pooled = PoolSets(h, view(in.entity_row, {e}, torch::kInt64), view(in.counts, {n}, torch::kFloat32), n);
+    x = torch::cat({view(in.ego, {n, core::kEgoFeatures}, torch::kFloat32), pooled}, 1);
+  } else {
+    x = view(in.nno_head, {n, HeadInput(config_)}, torch::kFloat32);
+  }
+  torch::Tensor mean = actor_->forward(x);
+  if (config_.canonical_frame) mean = RotateColumns(mean, view(in.quadrant, {n}, torch::kInt64), +1, {0});
+  return {mean, critic_->forward(x).squeeze(1)};
 }
 
 void SetComputeThreads(int threads) {

@@ -65,6 +65,8 @@ ObsBatch MakeBatch(const core::Observation& obs, const std::vector<int>& rows = 
 torch::Tensor DestinationQuadrant(const torch::Tensor& dx, const torch::Tensor& dy);
 
 class PolicyInference;
+class PolicyInputBuilder;
+struct PolicyInputs;
 
 class PolicyNetImpl : public torch::nn::Module {
  public:
@@ -72,6 +74,10 @@ class PolicyNetImpl : public torch::nn::Module {
 
   /// Gaussian mean (B x 3, m/s^2 before projection onto the a_max ball) and value (B).
   std::pair<torch::Tensor, torch::Tensor> Forward(const ObsBatch& batch);
+  /// The same from inputs a PolicyInputBuilder of this net made (the same bits, without
+  /// LibTorch's operations on the inputs): training's forward. The tensors read `inputs` in
+  /// place, so it must outlive the backward pass.
+  std::pair<torch::Tensor, torch::Tensor> Forward(const PolicyInputs& inputs);
   /// The set embedding (B x embedding) of a DeepSet net, for tests.
   torch::Tensor Embed(const ObsBatch& batch);
 
@@ -90,11 +96,16 @@ class PolicyNetImpl : public torch::nn::Module {
   // The DeepSet's pooled embedding given the batch's normalised ego features (shared with the
   // head input, so they are normalised once per forward).
   torch::Tensor Pool(const ObsBatch& batch, const torch::Tensor& ego);
+  // The encoder's outputs h (E x embedding) pooled per row (`rows` of them): entity_row (E,
+  // int64) gives each one's row, counts (rows, float) the set sizes.
+  torch::Tensor PoolSets(const torch::Tensor& h, const torch::Tensor& entity_row,
+                         const torch::Tensor& counts, std::int64_t rows) const;
   /// The batch in the destination's quadrant frame, and each agent's quadrant (B, int64: the
   /// world frame is the canonical one rotated by quadrant x 90 degrees).
   std::pair<ObsBatch, torch::Tensor> ToCanonical(const ObsBatch& batch) const;
 
-  friend class PolicyInference;  // reads the layers and statistics it copies
+  friend class PolicyInference;     // reads the layers it copies
+  friend class PolicyInputBuilder;  // reads the statistics it copies
 
   NetConfig config_;
   torch::nn::Sequential phi_{nullptr}, actor_{nullptr}, critic_{nullptr};

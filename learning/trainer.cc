@@ -83,22 +83,26 @@ void Project(float* a, double a_max) {
   }
 }
 
-// The net's forward pass on `rows` of `obs` (a whole rollout's, re-evaluated), split into up to
-// `shards` run side by side and concatenated in row order. Below kMinRowsPerShard rows a part
-// costs more in per-operation overhead than it saves.
+// The net's means (rows x 3) and values on `rows` of `obs` (a whole rollout's, re-evaluated),
+// split into up to `shards` parts run side by side, each with its own PolicyInference (bit for
+// bit the net's forward on that part), and concatenated in row order. Below kMinRowsPerShard
+// rows a part costs more than it saves.
 constexpr std::int64_t kMinRowsPerShard = 128;
 
-std::pair<torch::Tensor, torch::Tensor> ShardedForward(PolicyNet& net, const core::Observation& obs,
-                                                       const std::vector<int>& rows, int shards) {
+void ShardedInference(std::vector<PolicyInference>& policies, const core::Observation& obs,
+                      const std::vector<int>& rows, std::vector<float>* mean, std::vector<float>* value) {
   const auto n = static_cast<std::int64_t>(rows.size());
+  const int shards = static_cast<int>(policies.size());
   const ShardPlan plan(n, static_cast<int>(std::min<std::int64_t>(shards, n / kMinRowsPerShard)));
-  if (plan.count() == 1) return net->Forward(MakeBatch(obs, rows));
-  std::vector<torch::Tensor> means(plan.count()), values(plan.count());
+  mean->resize(3 * n);
+  value->resize(n);
+  std::vector<std::vector<float>> means(plan.count()), values(plan.count());
   RunShards(plan.count(), [&](int k) {
-    std::tie(means[k], values[k]) =
-        net->Forward(MakeBatch(obs, std::vector<int>(rows.begin() + plan.begin(k), rows.begin() + plan.end(k))));
+    const std::vector<int> part(rows.begin() + plan.begin(k), rows.begin() + plan.end(k));
+    policies[k].Forward(obs, part, &means[k], &values[k]);
+    std::copy(means[k].begin(), means[k].end(), mean->begin() + 3 * plan.begin(k));
+    std::copy(values[k].begin(), values[k].end(), value->begin() + plan.begin(k));
   });
-  return {torch::cat(means), torch::cat(values)};
 }
 
 // Plays episodes [first, first + count) of `seed` to completion with the stochastic policy,
@@ -207,16 +211,19 @@ void Reevaluate(PolicyNet& net, int shards, Rollout* r) {
   torch::NoGradGuard no_grad;
   const std::int64_t n = static_cast<std::int64_t>(r->size());
   const std::int64_t chunk = 4096;
+  std::vector<PolicyInference> policies;
+  for (int k = 0; k < std::max(shards, 1); ++k) policies.emplace_back(net);
+  std::vector<float> mean, value;
   for (std::int64_t lo = 0; lo < n; lo += chunk) {
     const std::int64_t hi = std::min(n, lo + chunk);
     std::vector<int> rows(hi - lo);
     std::iota(rows.begin(), rows.end(), static_cast<int>(lo));
-    auto [mean, value] = ShardedForward(net, r->obs, rows, shards);
+    ShardedInference(policies, r->obs, rows, &mean, &value);
     const torch::Tensor u = torch::from_blob(r->actions.data() + 3 * lo, {hi - lo, 3});
-    const torch::Tensor logp = GaussianLogProb(u, mean, net->log_std).contiguous();
+    const torch::Tensor logp =
+        GaussianLogProb(u, torch::from_blob(mean.data(), {hi - lo, 3}), net->log_std).contiguous();
     std::copy(logp.data_ptr<float>(), logp.data_ptr<float>() + (hi - lo), r->logp.begin() + lo);
-    const torch::Tensor v = value.contiguous();
-    std::copy(v.data_ptr<float>(), v.data_ptr<float>() + (hi - lo), r->value.begin() + lo);
+    std::copy(value.begin(), value.end(), r->value.begin() + lo);
   }
 }
 
@@ -350,6 +357,8 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& 
   std::iota(order.begin(), order.end(), 0);
   double kl_sum = 0.0, clip_sum = 0.0;
   const std::vector<torch::Tensor> all_params = net->parameters(), critic_params = net->critic_parameters();
+  const PolicyInputBuilder input_builder(net);  // the statistics do not move during an update
+  std::vector<PolicyInputs> inputs(std::max(s.shards, 1));
   for (int epoch = 0; epoch < s.epochs && !stats.diverged && !stats.stopped_early; ++epoch) {
     ++stats.epochs_run;
     rng->Shuffle(order.begin(), order.end());
@@ -380,7 +389,8 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& 
       RunShards(plan.count(), [&](int k) {
         auto tk = Clock::now();
         const std::int64_t b = plan.begin(k), e = plan.end(k);
-        auto [mean, value] = net->Forward(MakeBatch(r.obs, std::vector<int>(rows.begin() + b, rows.begin() + e)));
+        input_builder.Build(r.obs, std::vector<int>(rows.begin() + b, rows.begin() + e), &inputs[k]);
+        auto [mean, value] = net->Forward(inputs[k]);
         const torch::Tensor logp =
             GaussianLogProb(torch::from_blob(u.data() + 3 * b, {e - b, 3}), mean, net->log_std);
         PpoLoss& loss = losses[k];

@@ -1,4 +1,5 @@
-// PolicyInference against PolicyNet::Forward, bit for bit: every encoder and pooling, with and
+// PolicyInference, and training's forward from PolicyInputBuilder's inputs, against
+// PolicyNet::Forward, bit for bit: every encoder and pooling, with and
 // without the canonical frame and NNO's presence flags, trained-like normaliser statistics,
 // batches of 1 to 300 agents (LibTorch's vector and scalar paths split at other places for each).
 
@@ -85,6 +86,62 @@ TEST_P(PolicyInferenceTest, SameBitsAsTheLibTorchForward) {
   EXPECT_EQ(compared, 27);
 }
 
+// Gradients of every parameter under a loss that weighs each output differently.
+std::vector<torch::Tensor> LossGradients(PolicyNet& net, const torch::Tensor& mean, const torch::Tensor& value) {
+  const torch::Tensor wm = torch::linspace(-1.0, 2.0, mean.numel()).view(mean.sizes());
+  const torch::Tensor wv = torch::linspace(0.5, -1.5, value.numel());
+  const torch::Tensor loss = (mean * wm).sum() + (value * wv).pow(2).sum();
+  return torch::autograd::grad({loss}, net->parameters(), /*grad_outputs=*/{}, /*retain_graph=*/false,
+                               /*create_graph=*/false, /*allow_unused=*/true);
+}
+
+// Training's forward from built inputs: the same outputs and the same gradients, bit for bit.
+TEST_P(PolicyInferenceTest, BuiltInputsGiveTheSameOutputsAndGradients) {
+  const Case& c = GetParam();
+  NetConfig config;
+  config.encoder = c.encoder;
+  config.pooling = c.pooling;
+  config.canonical_frame = c.canonical;
+  config.nno_presence = c.presence;
+  config.sensing_range = 3.0;
+  torch::manual_seed(11);
+  PolicyNet net(config);
+  const core::Observation obs = Observations(config.sensing_range);
+  net->UpdateNormalizer(MakeBatch(obs));
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& p : net->parameters()) p.add_(torch::randn_like(p) * 0.3);
+  }
+  const PolicyInputBuilder builder(net);
+  PolicyInputs inputs;
+  int compared = 0;
+  for (int n : {1, 17, 128, 300}) {
+    std::vector<int> rows(n);
+    for (int r = 0; r < n; ++r) rows[r] = (7 + 5 * r) % obs.num_agents;
+    const auto [m0, v0] = net->Forward(MakeBatch(obs, rows));
+    const std::vector<torch::Tensor> g0 = LossGradients(net, m0, v0);
+    builder.Build(obs, rows, &inputs);
+    const auto [m1, v1] = net->Forward(inputs);
+    const std::vector<torch::Tensor> g1 = LossGradients(net, m1, v1);
+    ASSERT_EQ(m1.sizes(), m0.sizes());
+    ASSERT_EQ(v1.sizes(), v0.sizes());
+    EXPECT_TRUE(SameBits(m1.contiguous().data_ptr<float>(), m0.contiguous().data_ptr<float>(), 3 * n)) << n;
+    EXPECT_TRUE(SameBits(v1.contiguous().data_ptr<float>(), v0.contiguous().data_ptr<float>(), n)) << n;
+    ASSERT_EQ(g1.size(), g0.size());
+    for (std::size_t i = 0; i < g0.size(); ++i) {
+      ASSERT_EQ(g0[i].defined(), g1[i].defined()) << "parameter " << i;
+      if (!g0[i].defined()) continue;
+      const torch::Tensor a = g0[i].contiguous(), b = g1[i].contiguous();
+      EXPECT_TRUE(SameBits(a.data_ptr<float>(), b.data_ptr<float>(), a.numel())) << "parameter " << i << ", " << n << " rows";
+      if (n >= 17) {
+        EXPECT_GT(a.abs().sum().item<double>(), 0.0) << "parameter " << i << " has no gradient";
+      }
+    }
+    ++compared;
+  }
+  EXPECT_EQ(compared, 4);
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Architectures, PolicyInferenceTest,
     ::testing::Values(Case{"dream_mean", EncoderKind::kDeepSet, Pooling::kMean, false, false},
@@ -113,6 +170,11 @@ TEST(PolicyInferenceEmptyTest, NoAgents) {
     fast.Forward(obs, {}, &mean, &value);
     EXPECT_TRUE(mean.empty()) << ToString(kind);
     EXPECT_TRUE(value.empty()) << ToString(kind);
+    PolicyInputs inputs;
+    PolicyInputBuilder(net).Build(obs, {}, &inputs);
+    const auto [m, v] = net->Forward(inputs);
+    EXPECT_EQ(m.sizes(), (std::vector<std::int64_t>{0, 3})) << ToString(kind);
+    EXPECT_EQ(v.numel(), 0) << ToString(kind);
   }
 }
 
@@ -136,6 +198,12 @@ TEST(PolicyInferenceEmptyTest, AnAgentWithoutEntities) {
     fast.Forward(obs, {0}, &mean, &value);
     EXPECT_TRUE(SameBits(mean.data(), m.contiguous().data_ptr<float>(), 3)) << ToString(kind);
     EXPECT_TRUE(SameBits(value.data(), v.contiguous().data_ptr<float>(), 1)) << ToString(kind);
+    // Training's forward from built inputs, with no entity at all in the batch.
+    PolicyInputs inputs;
+    PolicyInputBuilder(net).Build(obs, {0}, &inputs);
+    const auto [m1, v1] = net->Forward(inputs);
+    EXPECT_TRUE(SameBits(m1.contiguous().data_ptr<float>(), m.contiguous().data_ptr<float>(), 3)) << ToString(kind);
+    EXPECT_TRUE(SameBits(v1.contiguous().data_ptr<float>(), v.contiguous().data_ptr<float>(), 1)) << ToString(kind);
   }
 }
 
