@@ -299,7 +299,9 @@ TEST(ParameterStepsTest, SplitOverThreadsTheSameBitsAsTheLibrary) {
     const double norm_r = torch::nn::utils::clip_grad_norm_(pr, 0.5);
     const double norm_s = ClipGradNorm(ps, 0.5, 2);
     EXPECT_EQ(norm_r, norm_s) << "step " << step;
-    if (step == 0) EXPECT_GT(norm_r, 0.5);  // clipped
+    if (step == 0) {
+      EXPECT_GT(norm_r, 0.5);  // clipped
+    }
     opt_r.step();
     AdamStep(opt_s, 2);
     for (std::size_t i = 0; i < pr.size(); ++i) {
