@@ -46,7 +46,6 @@ BcReport BehaviourClone(PolicyNet& net, const DemoSet& demos, const TrainConfig&
         if (plan.count() > 1) loss = loss * (double(e - b) / double(rows.size()));
         grads[k] = Gradients(loss, params);
       });
-      opt.zero_grad();
       SetSummedGradients(params, grads, config.threads);
       ClipGradNorm(params, config.max_grad_norm * 10.0, config.threads);
       AdamStep(opt, config.threads);

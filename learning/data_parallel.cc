@@ -208,9 +208,12 @@ void SetSummedGradients(const std::vector<torch::Tensor>& params,
             sum = grads[i].clone();  // own storage: a gradient can be a view, .grad must not be
           }
         }
-        if (!sum.defined()) return;  // unused by every shard: .grad stays as the caller left it
         torch::Tensor param = params[i];  // a handle: mutable_grad() needs a non-const tensor
-        param.mutable_grad() = sum;
+        if (sum.defined()) {
+          param.mutable_grad() = sum;
+        } else if (param.grad().defined()) {
+          param.mutable_grad().zero_();  // unused by every shard
+        }
       });
 }
 

@@ -44,7 +44,8 @@ void RunShards(int shards, const std::function<void(int k)>& fn);
 std::vector<torch::Tensor> Gradients(const torch::Tensor& loss, const std::vector<torch::Tensor>& params);
 
 /// Sets each parameter's .grad to the sum over shards (in shard order) of its gradients; a
-/// parameter no shard has a gradient for keeps its .grad (zero it first, as zero_grad does).
+/// parameter no shard has a gradient for gets a zero .grad if it had one (what zero_grad before
+/// this call would give: it replaces optimiser.zero_grad(), whose fills were thrown away).
 /// The parameters are shared out over `threads` (each parameter's sum is its own).
 void SetSummedGradients(const std::vector<torch::Tensor>& params,
                         const std::vector<std::vector<torch::Tensor>>& per_shard, int threads = 1);

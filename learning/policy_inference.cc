@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <numeric>
 
 // The BLAS LibTorch itself calls for its matrix products (Fortran interface).
@@ -143,7 +142,7 @@ void PolicyInputBuilder::Build(const core::Observation& obs, const std::vector<i
   }
 }
 
-PolicyInference::PolicyInference(PolicyNet& net) : config_(net->config()), inputs_builder_(net) {
+PolicyInference::PolicyInference(PolicyNet& net) : config_(net->config()), input_builder_(net) {
   torch::NoGradGuard no_grad;
   if (config_.encoder == EncoderKind::kDeepSet) phi_ = CopyMlp(net->phi_);
   actor_ = CopyMlp(net->actor_);
@@ -203,7 +202,7 @@ void PolicyInference::Forward(const core::Observation& obs, std::vector<float>* 
 
 void PolicyInference::Forward(const core::Observation& obs, const std::vector<int>& rows,
                               std::vector<float>* mean, std::vector<float>* value) {
-  inputs_builder_.Build(obs, rows, &inputs_);
+  input_builder_.Build(obs, rows, &inputs_);
   const PolicyInputs& in = inputs_;
   const int n = static_cast<int>(in.rows);
   constexpr int kEgo = core::kEgoFeatures;

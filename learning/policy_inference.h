@@ -1,6 +1,7 @@
 #pragma once
-/// A policy's forward pass without LibTorch's per-operation cost, for the many small batches
-/// of rollouts, DAgger rounds and evaluation (a step of 1-100 agents). Internal to learning/.
+/// A policy's forward pass without LibTorch's per-operation cost, for rollouts, DAgger rounds,
+/// evaluation (steps of 1-100 agents) and re-evaluating a rollout (up to 4 096 rows); and the
+/// inputs of training's forward, built by the same code. Internal to learning/.
 ///
 /// It gives the same bits as PolicyNet::Forward: the same sgemm calls (the layout LibTorch's
 /// Linear uses, bias copied in first, beta 1), and every element-wise step in the same float
@@ -22,11 +23,13 @@ namespace vp::learning {
 /// Agent rows of an observation as the layers' inputs: in the canonical frame (when the net has
 /// it), normalised, an NNO's slots filled. Both forward passes start from it: PolicyInference's
 /// and, for training, PolicyNetImpl::Forward(const PolicyInputs&).
+/// Every feature is in the canonical frame (when on) and normalised. `entities` is the
+/// builder's working copy, which neither forward reads; `ego` is read by a DeepSet's heads.
 struct PolicyInputs {
   std::int64_t rows = 0;
   std::vector<float> ego;                ///< rows x kEgoFeatures
   std::vector<float> entities;           ///< the rows' entities, concatenated, x kEntityFeatures
-  std::vector<float> counts;             ///< entities per row
+  std::vector<float> counts;             ///< entities per row, float: the mean pooling's divisor
   std::vector<std::int64_t> quadrant;    ///< canonical frame: each row's (DestinationQuadrant)
   std::vector<float> phi_in;             ///< DeepSet: entities x (6 + 15), [p_i, v_i, o_k]
   std::vector<std::int64_t> entity_row;  ///< DeepSet: the row of each entity
@@ -71,7 +74,7 @@ class PolicyInference {
   void RotateOutputBack(float* mean, int n) const;
 
   NetConfig config_;
-  PolicyInputBuilder inputs_builder_;
+  PolicyInputBuilder input_builder_;
   Mlp phi_, actor_, critic_;
   // Scratch, kept between calls.
   PolicyInputs inputs_;

@@ -282,23 +282,31 @@ std::pair<torch::Tensor, torch::Tensor> PolicyNetImpl::Forward(const ObsBatch& b
 }
 
 std::pair<torch::Tensor, torch::Tensor> PolicyNetImpl::Forward(const PolicyInputs& in) {
-  // Views of the builder's buffers: inputs need no gradient, so nothing writes to them.
-  const auto view = [](const auto& v, std::initializer_list<std::int64_t> shape, torch::ScalarType type) {
+  // Views of the builder's buffers: inputs need no gradient, so nothing writes to them. A
+  // buffer of another size than its shape (inputs built for another architecture) is refused.
+  const auto view = [](const auto& v, std::initializer_list<std::int64_t> shape) {
     using T = typename std::decay_t<decltype(v)>::value_type;
+    const torch::ScalarType type = c10::CppTypeToScalarType<T>::value;
+    std::int64_t elements = 1;
+    for (std::int64_t d : shape) elements *= d;
+    if (static_cast<std::int64_t>(v.size()) != elements) {
+      throw std::logic_error("PolicyNet::Forward: inputs of " + std::to_string(v.size()) +
+                             " values for a tensor of " + std::to_string(elements));
+    }
     return v.empty() ? torch::empty(shape, type) : torch::from_blob(const_cast<T*>(v.data()), shape, type);
   };
   const std::int64_t n = in.rows;
   torch::Tensor x;
   if (config_.encoder == EncoderKind::kDeepSet) {
     const auto e = static_cast<std::int64_t>(in.entity_row.size());
-    const torch::Tensor h = phi_->forward(view(in.phi_in, {e, kOwnState + core::kEntityFeatures}, torch::kFloat32));
-    const torch::Tensor pooled = PoolSets(h, view(in.entity_row, {e}, torch::kInt64), view(in.counts, {n}, torch::kFloat32), n);
-    x = torch::cat({view(in.ego, {n, core::kEgoFeatures}, torch::kFloat32), pooled}, 1);
+    const torch::Tensor h = phi_->forward(view(in.phi_in, {e, kOwnState + core::kEntityFeatures}));
+    const torch::Tensor pooled = PoolSets(h, view(in.entity_row, {e}), view(in.counts, {n}), n);
+    x = torch::cat({view(in.ego, {n, core::kEgoFeatures}), pooled}, 1);
   } else {
-    x = view(in.nno_head, {n, HeadInput(config_)}, torch::kFloat32);
+    x = view(in.nno_head, {n, HeadInput(config_)});
   }
   torch::Tensor mean = actor_->forward(x);
-  if (config_.canonical_frame) mean = RotateColumns(mean, view(in.quadrant, {n}, torch::kInt64), +1, {0});
+  if (config_.canonical_frame) mean = RotateColumns(mean, view(in.quadrant, {n}), +1, {0});
   return {mean, critic_->forward(x).squeeze(1)};
 }
 

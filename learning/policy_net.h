@@ -72,11 +72,14 @@ class PolicyNetImpl : public torch::nn::Module {
  public:
   explicit PolicyNetImpl(const NetConfig& config);
 
-  /// Gaussian mean (B x 3, m/s^2 before projection onto the a_max ball) and value (B).
+  /// Gaussian mean (B x 3, m/s^2 before projection onto the a_max ball) and value (B). The
+  /// reference in LibTorch operations that PolicyInference and the forward below are tested
+  /// against, bit for bit.
   std::pair<torch::Tensor, torch::Tensor> Forward(const ObsBatch& batch);
   /// The same from inputs a PolicyInputBuilder of this net made (the same bits, without
   /// LibTorch's operations on the inputs): training's forward. The tensors read `inputs` in
-  /// place, so it must outlive the backward pass.
+  /// place, so it must outlive the backward pass and every tensor of the graph (a loss whose
+  /// graph was only partly differentiated still holds the inputs).
   std::pair<torch::Tensor, torch::Tensor> Forward(const PolicyInputs& inputs);
   /// The set embedding (B x embedding) of a DeepSet net, for tests.
   torch::Tensor Embed(const ObsBatch& batch);

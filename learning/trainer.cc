@@ -212,6 +212,7 @@ void Reevaluate(PolicyNet& net, int shards, Rollout* r) {
   const std::int64_t n = static_cast<std::int64_t>(r->size());
   const std::int64_t chunk = 4096;
   std::vector<PolicyInference> policies;
+  policies.reserve(std::max(shards, 1));
   for (int k = 0; k < std::max(shards, 1); ++k) policies.emplace_back(net);
   std::vector<float> mean, value;
   for (std::int64_t lo = 0; lo < n; lo += chunk) {
@@ -383,7 +384,12 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& 
       // minibatch's; the entropy term (parameters only) is counted once, in shard 0.
       const ShardPlan plan(m, s.shards);
       const std::vector<torch::Tensor>& params = s.critic_only ? critic_params : all_params;
-      std::vector<PpoLoss> losses(plan.count());
+      // Each shard's statistics as numbers: a loss tensor would keep its graph, and with it
+      // views of the shard's input buffers, past the minibatch.
+      struct ShardStats {
+        double approx_kl = 0.0, clip_fraction = 0.0, value_loss = 0.0;
+      };
+      std::vector<ShardStats> shard_stats(plan.count());
       std::vector<std::vector<torch::Tensor>> grads(plan.count());
       double shard0_forward = 0.0, shard0_backward = 0.0;
       RunShards(plan.count(), [&](int k) {
@@ -393,11 +399,10 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& 
         auto [mean, value] = net->Forward(inputs[k]);
         const torch::Tensor logp =
             GaussianLogProb(torch::from_blob(u.data() + 3 * b, {e - b, 3}), mean, net->log_std);
-        PpoLoss& loss = losses[k];
-        loss = ComputePpoLoss(logp, torch::from_blob(lp.data() + b, {e - b}), adv_t.slice(0, b, e), value,
-                              torch::from_blob(ret.data() + b, {e - b}), net->log_std, s.clip,
-                              s.value_coef, s.entropy_coef, torch::from_blob(v_old.data() + b, {e - b}),
-                              s.value_clip);
+        const PpoLoss loss =
+            ComputePpoLoss(logp, torch::from_blob(lp.data() + b, {e - b}), adv_t.slice(0, b, e), value,
+                           torch::from_blob(ret.data() + b, {e - b}), net->log_std, s.clip, s.value_coef,
+                           s.entropy_coef, torch::from_blob(v_old.data() + b, {e - b}), s.value_clip);
         torch::Tensor objective;
         if (plan.count() == 1) {
           objective = s.critic_only ? loss.value : loss.total;
@@ -406,6 +411,8 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& 
           objective = s.critic_only ? share * loss.value : share * (loss.policy + s.value_coef * loss.value);
           if (k == 0 && !s.critic_only) objective = objective - s.entropy_coef * loss.entropy;
         }
+        shard_stats[k] = {loss.approx_kl.item<double>(), loss.clip_fraction.item<double>(),
+                          loss.value.item<double>()};
         if (k == 0) shard0_forward = Seconds(tk, &tk);
         if (!torch::isfinite(loss.total).item<bool>()) return;  // no gradients from it
         grads[k] = Gradients(objective, params);
@@ -422,8 +429,7 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& 
       const double parallel = Seconds(t, &t);
       const double shard0 = shard0_forward + shard0_backward;
       times->forward += shard0 > 0.0 ? parallel * shard0_forward / shard0 : 0.0;
-      opt.zero_grad();
-      critic_opt.zero_grad();
+      // Only `params` are read below (clip, and the optimiser stepping them).
       SetSummedGradients(params, grads, s.shards);
       ClipGradNorm(params, s.max_grad_norm, s.shards);
       times->backward += (shard0 > 0.0 ? parallel * shard0_backward / shard0 : parallel) + Seconds(t, &t);
@@ -440,9 +446,9 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& 
       double kl = 0.0, clip_fraction = 0.0, value_loss = 0.0;
       for (int k = 0; k < plan.count(); ++k) {
         const double share = double(plan.size(k)) / double(m);
-        kl += share * losses[k].approx_kl.item<double>();
-        clip_fraction += share * losses[k].clip_fraction.item<double>();
-        value_loss += share * losses[k].value.item<double>();
+        kl += share * shard_stats[k].approx_kl;
+        clip_fraction += share * shard_stats[k].clip_fraction;
+        value_loss += share * shard_stats[k].value_loss;
       }
       kl_sum += kl;
       clip_sum += clip_fraction;

@@ -1,7 +1,8 @@
 // PolicyInference, and training's forward from PolicyInputBuilder's inputs, against
-// PolicyNet::Forward, bit for bit: every encoder and pooling, with and
-// without the canonical frame and NNO's presence flags, trained-like normaliser statistics,
-// batches of 1 to 300 agents (LibTorch's vector and scalar paths split at other places for each).
+// PolicyNet::Forward, bit for bit: every encoder and pooling, with and without the canonical
+// frame and NNO's presence flags, trained-like normaliser statistics, batches of 1 to 4 096
+// agents, some of whom see nothing (LibTorch's vector and scalar paths split at other places
+// for each).
 
 #include "core/observation.h"
 #include "core/simulator.h"
@@ -33,7 +34,21 @@ core::Observation Observations(double range) {
       u.v = core::Vec3(0.3 * (e % 3) - 0.3, 0.2, -0.1 * (e % 4));
     }
     for (int i = 0; i < static_cast<int>(s.uavs.size()); ++i) core::AppendAgentObservation(model, s, i, &obs, options);
+    // Every fifth state also as seen with a range too short to see anything.
+    if (e % 5 == 0) {
+      core::ObservationOptions blind = options;
+      blind.sensing_range = 1e-3;
+      core::AppendAgentObservation(model, s, 0, &obs, blind);
+    }
   }
+  // The cases the inputs must handle: agents that see nothing, and more entities than NNO's slots.
+  int empty = 0, crowded = 0;
+  for (int a = 0; a < obs.num_agents; ++a) {
+    empty += obs.num_entities(a) == 0;
+    crowded += obs.num_entities(a) > NetConfig().nno_k;
+  }
+  EXPECT_GT(empty, 0) << "range " << range;
+  EXPECT_GT(crowded, 0) << "range " << range;
   return obs;
 }
 
@@ -69,8 +84,10 @@ TEST_P(PolicyInferenceTest, SameBitsAsTheLibTorchForward) {
   PolicyInference fast(net);
   std::vector<float> mean, value;
   int compared = 0;
-  for (int n : {1, 2, 3, 7, 16, 17, 48, 96, 300}) {
+  // Up to re-evaluation's chunk of 4 096 rows (agents repeat past the observation's).
+  for (int n : {1, 2, 3, 7, 16, 17, 48, 96, 300, 1024, 4096}) {
     for (int start : {0, 5, 41}) {
+      if (n > 300 && start > 0) continue;
       std::vector<int> rows(n);
       for (int r = 0; r < n; ++r) rows[r] = (start + 3 * r) % obs.num_agents;
       const auto [m, v] = net->Forward(MakeBatch(obs, rows));
@@ -83,7 +100,7 @@ TEST_P(PolicyInferenceTest, SameBitsAsTheLibTorchForward) {
       ++compared;
     }
   }
-  EXPECT_EQ(compared, 27);
+  EXPECT_EQ(compared, 29);
 }
 
 // Gradients of every parameter under a loss that weighs each output differently.
@@ -115,7 +132,8 @@ TEST_P(PolicyInferenceTest, BuiltInputsGiveTheSameOutputsAndGradients) {
   const PolicyInputBuilder builder(net);
   PolicyInputs inputs;
   int compared = 0;
-  for (int n : {1, 17, 128, 300}) {
+  // Growing and shrinking: the builder reuses the buffers.
+  for (int n : {1, 17, 128, 300, 40}) {
     std::vector<int> rows(n);
     for (int r = 0; r < n; ++r) rows[r] = (7 + 5 * r) % obs.num_agents;
     const auto [m0, v0] = net->Forward(MakeBatch(obs, rows));
@@ -139,7 +157,7 @@ TEST_P(PolicyInferenceTest, BuiltInputsGiveTheSameOutputsAndGradients) {
     }
     ++compared;
   }
-  EXPECT_EQ(compared, 4);
+  EXPECT_EQ(compared, 5);
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -198,12 +216,25 @@ TEST(PolicyInferenceEmptyTest, AnAgentWithoutEntities) {
     fast.Forward(obs, {0}, &mean, &value);
     EXPECT_TRUE(SameBits(mean.data(), m.contiguous().data_ptr<float>(), 3)) << ToString(kind);
     EXPECT_TRUE(SameBits(value.data(), v.contiguous().data_ptr<float>(), 1)) << ToString(kind);
-    // Training's forward from built inputs, with no entity at all in the batch.
+    // Training's forward from built inputs, with no entity at all in the batch: the same
+    // outputs and gradients (a DeepSet's encoder gets none).
     PolicyInputs inputs;
     PolicyInputBuilder(net).Build(obs, {0}, &inputs);
     const auto [m1, v1] = net->Forward(inputs);
     EXPECT_TRUE(SameBits(m1.contiguous().data_ptr<float>(), m.contiguous().data_ptr<float>(), 3)) << ToString(kind);
     EXPECT_TRUE(SameBits(v1.contiguous().data_ptr<float>(), v.contiguous().data_ptr<float>(), 1)) << ToString(kind);
+    torch::AutoGradMode grad_mode(true);
+    const auto [m2, v2] = net->Forward(MakeBatch(obs));
+    const std::vector<torch::Tensor> g0 = LossGradients(net, m2, v2);
+    const auto [m3, v3] = net->Forward(inputs);
+    const std::vector<torch::Tensor> g1 = LossGradients(net, m3, v3);
+    ASSERT_EQ(g0.size(), g1.size());
+    for (std::size_t i = 0; i < g0.size(); ++i) {
+      ASSERT_EQ(g0[i].defined(), g1[i].defined()) << ToString(kind) << " parameter " << i;
+      if (!g0[i].defined()) continue;
+      const torch::Tensor a = g0[i].contiguous(), b = g1[i].contiguous();
+      EXPECT_TRUE(SameBits(a.data_ptr<float>(), b.data_ptr<float>(), a.numel())) << ToString(kind) << " parameter " << i;
+    }
   }
 }
 

@@ -288,14 +288,25 @@ TEST(ParameterStepsTest, SplitOverThreadsTheSameBitsAsTheLibrary) {
       opt_s(ps, torch::optim::AdamOptions(3e-3).betas({0.8, 0.99}));
   for (int step = 0; step < 4; ++step) {
     // Two shards' gradients of random size, the first step large enough to be clipped.
+    // From step 2 on, parameter 1 gets no gradient from either shard (an unused parameter).
     std::vector<std::vector<torch::Tensor>> grads(2);
     for (auto& g : grads) {
       for (const auto& p : pr) g.push_back(torch::randn_like(p) * (step == 0 ? 5.0 : 0.01));
+      if (step >= 2) g[1] = torch::Tensor();
     }
+    // The library's way: zero_grad, then each parameter's shard gradients summed in order.
     opt_r.zero_grad();
-    opt_s.zero_grad();
-    SetSummedGradients(pr, grads);
+    for (std::size_t i = 0; i < pr.size(); ++i) {
+      if (!grads[0][i].defined()) continue;
+      torch::Tensor p = pr[i];
+      p.mutable_grad() = grads[0][i].clone().add_(grads[1][i]);
+    }
+    // Ours: no zero_grad (SetSummedGradients replaces it).
     SetSummedGradients(ps, grads, 3);
+    if (step >= 2) {
+      EXPECT_TRUE(ps[1].grad().defined());
+      EXPECT_EQ(ps[1].grad().abs().sum().item<double>(), 0.0) << "an unused parameter's gradient is zeroed";
+    }
     const double norm_r = torch::nn::utils::clip_grad_norm_(pr, 0.5);
     const double norm_s = ClipGradNorm(ps, 0.5, 2);
     EXPECT_EQ(norm_r, norm_s) << "step " << step;
