@@ -65,22 +65,31 @@ void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
 
 class PolicyInferenceTest : public ::testing::TestWithParam<Case> {};
 
-TEST_P(PolicyInferenceTest, SameBitsAsTheLibTorchForward) {
-  const Case& c = GetParam();
-  torch::NoGradGuard no_grad;
+constexpr double kRange = 3.0;  // m
+
+// The case's net with normaliser statistics from `obs` and weights away from the
+// initialiser's (its small last actor layer would hide differences).
+PolicyNet TrainedLikeNet(const Case& c, std::uint64_t seed, const core::Observation& obs) {
   NetConfig config;
   config.encoder = c.encoder;
   config.pooling = c.pooling;
   config.canonical_frame = c.canonical;
   config.nno_presence = c.presence;
-  config.sensing_range = 3.0;
-  torch::manual_seed(7);
+  config.sensing_range = kRange;
+  torch::manual_seed(seed);
   PolicyNet net(config);
-  const core::Observation obs = Observations(config.sensing_range);
-  ASSERT_GT(obs.num_agents, 300);
   net->UpdateNormalizer(MakeBatch(obs));
-  // Weights away from the initialiser's (its small last actor layer would hide differences).
+  torch::NoGradGuard no_grad;
   for (auto& p : net->parameters()) p.add_(torch::randn_like(p) * 0.3);
+  return net;
+}
+
+TEST_P(PolicyInferenceTest, SameBitsAsTheLibTorchForward) {
+  const Case& c = GetParam();
+  torch::NoGradGuard no_grad;
+  const core::Observation obs = Observations(kRange);
+  ASSERT_GT(obs.num_agents, 300);
+  PolicyNet net = TrainedLikeNet(c, 7, obs);
   PolicyInference fast(net);
   std::vector<float> mean, value;
   int compared = 0;
@@ -114,21 +123,8 @@ std::vector<torch::Tensor> LossGradients(PolicyNet& net, const torch::Tensor& me
 
 // Training's forward from built inputs: the same outputs and the same gradients, bit for bit.
 TEST_P(PolicyInferenceTest, BuiltInputsGiveTheSameOutputsAndGradients) {
-  const Case& c = GetParam();
-  NetConfig config;
-  config.encoder = c.encoder;
-  config.pooling = c.pooling;
-  config.canonical_frame = c.canonical;
-  config.nno_presence = c.presence;
-  config.sensing_range = 3.0;
-  torch::manual_seed(11);
-  PolicyNet net(config);
-  const core::Observation obs = Observations(config.sensing_range);
-  net->UpdateNormalizer(MakeBatch(obs));
-  {
-    torch::NoGradGuard no_grad;
-    for (auto& p : net->parameters()) p.add_(torch::randn_like(p) * 0.3);
-  }
+  const core::Observation obs = Observations(kRange);
+  PolicyNet net = TrainedLikeNet(GetParam(), 11, obs);
   const PolicyInputBuilder builder(net);
   PolicyInputs inputs;
   int compared = 0;
