@@ -1,6 +1,11 @@
 #include "learning/data_parallel.h"
 
 #include <ATen/Parallel.h>
+#include <torch/csrc/autograd/variable.h>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include <algorithm>
 #include <atomic>
@@ -192,6 +197,62 @@ void ForEachSplit(int n, int threads, const std::function<std::int64_t(int)>& co
 
 std::int64_t Elements(const std::vector<torch::Tensor>& params, int i) { return params[i].numel(); }
 
+// Adam's step for one parameter in one pass over its four arrays, where LibTorch makes seven
+// passes (for a network of this size most of the step's time: 250 us against 33 us for NNO's
+// 89 000 parameters on one core). Every element is computed as LibTorch's kernels compute it
+// on this kind of CPU, vector body or scalar tail (checked on 4 million random elements; the
+// bit comparison with Adam::step is ParameterStepsTest):
+//   exp_avg.mul_(b1).add_(g, 1 - b1)            -> fma(g, 1 - b1, m * b1)
+//   exp_avg_sq.mul_(b2).addcmul_(g, g, 1 - b2)  -> fma((1 - b2) * g, g, v * b2)
+//   (exp_avg_sq.sqrt() / s2).add_(eps)          -> sqrt(v) / s2 + eps   (a division, no reciprocal)
+//   p.addcdiv_(exp_avg, denom, w)               -> p + (w * m) / denom
+struct AdamScalars {
+  float b1, a1, b2, a2, s2, eps, w;  // a1 = 1 - b1, a2 = 1 - b2, s2 = sqrt(bias correction 2)
+};
+
+#if defined(__x86_64__)
+__attribute__((target("avx2,fma"))) void FusedAdam(float* p, const float* g, float* m, float* v,
+                                                    std::int64_t n, const AdamScalars& c) {
+  const __m256 b1 = _mm256_set1_ps(c.b1), a1 = _mm256_set1_ps(c.a1), b2 = _mm256_set1_ps(c.b2),
+               a2 = _mm256_set1_ps(c.a2), s2 = _mm256_set1_ps(c.s2), eps = _mm256_set1_ps(c.eps),
+               w = _mm256_set1_ps(c.w);
+  std::int64_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const __m256 gi = _mm256_loadu_ps(g + i);
+    const __m256 mi = _mm256_fmadd_ps(gi, a1, _mm256_mul_ps(_mm256_loadu_ps(m + i), b1));
+    const __m256 vi = _mm256_fmadd_ps(_mm256_mul_ps(a2, gi), gi, _mm256_mul_ps(_mm256_loadu_ps(v + i), b2));
+    _mm256_storeu_ps(m + i, mi);
+    _mm256_storeu_ps(v + i, vi);
+    const __m256 denom = _mm256_add_ps(_mm256_div_ps(_mm256_sqrt_ps(vi), s2), eps);
+    _mm256_storeu_ps(p + i, _mm256_add_ps(_mm256_loadu_ps(p + i), _mm256_div_ps(_mm256_mul_ps(w, mi), denom)));
+  }
+  for (; i < n; ++i) {
+    const float mi = __builtin_fmaf(g[i], c.a1, m[i] * c.b1);
+    const float vi = __builtin_fmaf(c.a2 * g[i], g[i], v[i] * c.b2);
+    m[i] = mi;
+    v[i] = vi;
+    p[i] = p[i] + (c.w * mi) / (__builtin_sqrtf(vi) / c.s2 + c.eps);
+  }
+}
+
+// LibTorch's kernels use FMA only where the CPU has it; elsewhere its own kernels are used.
+bool FusedAdamRuns() {
+  static const bool supported = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return supported;
+}
+#else
+void FusedAdam(float*, const float*, float*, float*, std::int64_t, const AdamScalars&) {}
+bool FusedAdamRuns() { return false; }
+#endif
+
+bool FusedAdamApplies(std::initializer_list<const torch::Tensor*> tensors) {
+  if (!FusedAdamRuns()) return false;
+  for (const torch::Tensor* t : tensors) {
+    if (t->scalar_type() != torch::kFloat32 || !t->is_contiguous() || t->device().type() != torch::kCPU) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 void SetSummedGradients(const std::vector<torch::Tensor>& params,
@@ -270,10 +331,22 @@ void AdamStep(torch::optim::Adam& opt, int threads) {
           st->step(st->step() + 1);
           const double bias_correction1 = 1 - std::pow(beta1, st->step());
           const double bias_correction2 = 1 - std::pow(beta2, st->step());
-          st->exp_avg().mul_(beta1).add_(grad, 1 - beta1);
-          st->exp_avg_sq().mul_(beta2).addcmul_(grad, grad, 1 - beta2);
-          const torch::Tensor denom = (st->exp_avg_sq().sqrt() / std::sqrt(bias_correction2)).add_(eps);
-          p.addcdiv_(st->exp_avg(), denom, -lr / bias_correction1);
+          torch::Tensor& m = st->exp_avg();
+          torch::Tensor& v = st->exp_avg_sq();
+          if (FusedAdamApplies({&p, &grad, &m, &v})) {
+            // The scalars as LibTorch converts them for a float tensor.
+            const AdamScalars c{float(beta1), float(1 - beta1), float(beta2), float(1 - beta2),
+                                float(std::sqrt(bias_correction2)), float(eps), float(-lr / bias_correction1)};
+            FusedAdam(p.data_ptr<float>(), grad.data_ptr<float>(), m.data_ptr<float>(), v.data_ptr<float>(),
+                      p.numel(), c);
+            // Written in place as the kernels would: autograd's check of saved tensors sees it.
+            for (const torch::Tensor* t : {&p, &m, &v}) torch::autograd::impl::bump_version(*t);
+            return;
+          }
+          m.mul_(beta1).add_(grad, 1 - beta1);
+          v.mul_(beta2).addcmul_(grad, grad, 1 - beta2);
+          const torch::Tensor denom = (v.sqrt() / std::sqrt(bias_correction2)).add_(eps);
+          p.addcdiv_(m, denom, -lr / bias_correction1);
         });
   }
 }

@@ -57,7 +57,9 @@ void SetSummedGradients(const std::vector<torch::Tensor>& params,
 /// torch::nn::utils::clip_grad_norm_(params, max_norm) (2-norm); returns the total norm.
 double ClipGradNorm(const std::vector<torch::Tensor>& params, double max_norm, int threads = 1);
 
-/// torch::optim::Adam::step() for an Adam without weight decay or AMSGrad (the trainer's).
+/// torch::optim::Adam::step() for an Adam without weight decay or AMSGrad (the trainer's), the
+/// same bits: on a CPU with AVX2 and FMA each parameter in one pass (data_parallel.cc says how
+/// its elements match LibTorch's seven kernels), elsewhere those kernels.
 void AdamStep(torch::optim::Adam& opt, int threads = 1);
 
 }  // namespace vp::learning

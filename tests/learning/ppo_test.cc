@@ -318,6 +318,13 @@ TEST(ParameterStepsTest, SplitOverThreadsTheSameBitsAsTheLibrary) {
     for (std::size_t i = 0; i < pr.size(); ++i) {
       EXPECT_TRUE(torch::equal(pr[i].grad(), ps[i].grad())) << "step " << step << " gradient " << i;
       EXPECT_TRUE(torch::equal(pr[i], ps[i])) << "step " << step << " parameter " << i;
+      const auto& sr = static_cast<const torch::optim::AdamParamState&>(
+          *opt_r.state().at(c10::guts::to_string(pr[i].unsafeGetTensorImpl())));
+      const auto& ss = static_cast<const torch::optim::AdamParamState&>(
+          *opt_s.state().at(c10::guts::to_string(ps[i].unsafeGetTensorImpl())));
+      EXPECT_EQ(sr.step(), ss.step()) << "parameter " << i;
+      EXPECT_TRUE(torch::equal(sr.exp_avg(), ss.exp_avg())) << "step " << step << " exp_avg " << i;
+      EXPECT_TRUE(torch::equal(sr.exp_avg_sq(), ss.exp_avg_sq())) << "step " << step << " exp_avg_sq " << i;
     }
   }
 }
