@@ -46,9 +46,7 @@ BcReport BehaviourClone(PolicyNet& net, const DemoSet& demos, const TrainConfig&
         if (plan.count() > 1) loss = loss * (double(e - b) / double(rows.size()));
         grads[k] = Gradients(loss, params);
       });
-      SetSummedGradients(params, grads, config.threads);
-      ClipGradNorm(params, config.max_grad_norm * 10.0, config.threads);
-      AdamStep(opt, config.threads);
+      StepOptimiser(opt, params, grads, config.max_grad_norm * 10.0, config.threads);
       for (int k = 0; k < plan.count(); ++k) sum += losses[k] * plan.size(k);
       count += rows.size();
     }

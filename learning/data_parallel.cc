@@ -195,8 +195,6 @@ void ForEachSplit(int n, int threads, const std::function<std::int64_t(int)>& co
   });
 }
 
-std::int64_t Elements(const std::vector<torch::Tensor>& params, int i) { return params[i].numel(); }
-
 // Adam's step for one parameter in one pass over its four arrays, where LibTorch makes seven
 // passes (for a network of this size most of the step's time: 250 us against 33 us for NNO's
 // 89 000 parameters on one core). Every element is computed as LibTorch's kernels compute it
@@ -210,15 +208,18 @@ struct AdamScalars {
   float b1, a1, b2, a2, s2, eps, w;  // a1 = 1 - b1, a2 = 1 - b2, s2 = sqrt(bias correction 2)
 };
 
+// The gradient is first scaled by `clip` (clip_grad_norm_'s grad.mul_(coef): one product per
+// element) and written back, as the library leaves it.
 #if defined(__x86_64__)
-__attribute__((target("avx2,fma"))) void FusedAdam(float* p, const float* g, float* m, float* v,
-                                                    std::int64_t n, const AdamScalars& c) {
+__attribute__((target("avx2,fma"))) void FusedAdam(float* p, float* g, float* m, float* v, std::int64_t n,
+                                                    float clip, const AdamScalars& c) {
   const __m256 b1 = _mm256_set1_ps(c.b1), a1 = _mm256_set1_ps(c.a1), b2 = _mm256_set1_ps(c.b2),
                a2 = _mm256_set1_ps(c.a2), s2 = _mm256_set1_ps(c.s2), eps = _mm256_set1_ps(c.eps),
-               w = _mm256_set1_ps(c.w);
+               w = _mm256_set1_ps(c.w), scale = _mm256_set1_ps(clip);
   std::int64_t i = 0;
   for (; i + 8 <= n; i += 8) {
-    const __m256 gi = _mm256_loadu_ps(g + i);
+    const __m256 gi = _mm256_mul_ps(_mm256_loadu_ps(g + i), scale);
+    _mm256_storeu_ps(g + i, gi);
     const __m256 mi = _mm256_fmadd_ps(gi, a1, _mm256_mul_ps(_mm256_loadu_ps(m + i), b1));
     const __m256 vi = _mm256_fmadd_ps(_mm256_mul_ps(a2, gi), gi, _mm256_mul_ps(_mm256_loadu_ps(v + i), b2));
     _mm256_storeu_ps(m + i, mi);
@@ -227,8 +228,10 @@ __attribute__((target("avx2,fma"))) void FusedAdam(float* p, const float* g, flo
     _mm256_storeu_ps(p + i, _mm256_add_ps(_mm256_loadu_ps(p + i), _mm256_div_ps(_mm256_mul_ps(w, mi), denom)));
   }
   for (; i < n; ++i) {
-    const float mi = __builtin_fmaf(g[i], c.a1, m[i] * c.b1);
-    const float vi = __builtin_fmaf(c.a2 * g[i], g[i], v[i] * c.b2);
+    const float gi = g[i] * clip;
+    g[i] = gi;
+    const float mi = __builtin_fmaf(gi, c.a1, m[i] * c.b1);
+    const float vi = __builtin_fmaf(c.a2 * gi, gi, v[i] * c.b2);
     m[i] = mi;
     v[i] = vi;
     p[i] = p[i] + (c.w * mi) / (__builtin_sqrtf(vi) / c.s2 + c.eps);
@@ -241,114 +244,136 @@ bool FusedAdamRuns() {
   return supported;
 }
 #else
-void FusedAdam(float*, const float*, float*, float*, std::int64_t, const AdamScalars&) {}
+void FusedAdam(float*, float*, float*, float*, std::int64_t, float, const AdamScalars&) {}
 bool FusedAdamRuns() { return false; }
 #endif
 
-bool FusedAdamApplies(std::initializer_list<const torch::Tensor*> tensors) {
-  if (!FusedAdamRuns()) return false;
-  for (const torch::Tensor* t : tensors) {
-    if (t->scalar_type() != torch::kFloat32 || !t->is_contiguous() || t->device().type() != torch::kCPU) return false;
+bool PlainFloats(const torch::Tensor& t) {
+  return t.scalar_type() == torch::kFloat32 && t.is_contiguous() && t.device().type() == torch::kCPU;
+}
+
+// params[i].grad = the sum of the shards' gradients of parameter i, in shard order (as
+// grads[0].clone().add_(grads[1])...: one float addition per element and shard); zeroed if no
+// shard has one (what zero_grad would have left). The buffer is .grad's own when it fits.
+void SumShardGradients(const torch::Tensor& param, const std::vector<std::vector<torch::Tensor>>& per_shard,
+                       int i) {
+  std::vector<const torch::Tensor*> parts;
+  for (const std::vector<torch::Tensor>& grads : per_shard) {
+    if (grads[i].defined()) parts.push_back(&grads[i]);
   }
-  return true;
+  torch::Tensor handle = param;  // mutable_grad() needs a non-const tensor
+  torch::Tensor& grad = handle.mutable_grad();
+  if (parts.empty()) {
+    if (grad.defined()) grad.zero_();
+    return;
+  }
+  const bool plain = std::all_of(parts.begin(), parts.end(), [&](const torch::Tensor* t) {
+    return PlainFloats(*t) && t->sizes() == param.sizes();
+  });
+  if (!plain) {  // LibTorch's own operations (a gradient can be a view: .grad must not be)
+    torch::Tensor sum = parts[0]->clone();
+    for (std::size_t s = 1; s < parts.size(); ++s) sum.add_(*parts[s]);
+    grad = sum;
+    return;
+  }
+  if (!grad.defined() || !PlainFloats(grad) || grad.sizes() != param.sizes()) grad = torch::empty_like(*parts[0]);
+  float* out = grad.data_ptr<float>();
+  const std::int64_t n = grad.numel();
+  std::copy_n(parts[0]->data_ptr<float>(), n, out);
+  for (std::size_t s = 1; s < parts.size(); ++s) {
+    const float* in = parts[s]->data_ptr<float>();
+    for (std::int64_t j = 0; j < n; ++j) out[j] += in[j];
+  }
+}
+
+// Adam's step for parameter p (whose gradient is first multiplied by clip), LibTorch's
+// operations in the order Adam::step runs them, or the fused pass where it gives their bits.
+void AdamParameterStep(torch::Tensor p, torch::optim::AdamParamState* st, const torch::optim::AdamOptions& options,
+                       const torch::Tensor& clip, float clip_value) {
+  torch::Tensor& grad = p.mutable_grad();
+  torch::Tensor& m = st->exp_avg();
+  torch::Tensor& v = st->exp_avg_sq();
+  st->step(st->step() + 1);
+  const double lr = options.lr(), eps = options.eps();
+  const double beta1 = std::get<0>(options.betas()), beta2 = std::get<1>(options.betas());
+  const double bias_correction1 = 1 - std::pow(beta1, st->step());
+  const double bias_correction2 = 1 - std::pow(beta2, st->step());
+  if (FusedAdamRuns() && PlainFloats(p) && PlainFloats(grad) && PlainFloats(m) && PlainFloats(v)) {
+    // The scalars as LibTorch converts them for a float tensor.
+    const AdamScalars c{float(beta1), float(1 - beta1), float(beta2), float(1 - beta2),
+                        float(std::sqrt(bias_correction2)), float(eps), float(-lr / bias_correction1)};
+    FusedAdam(p.data_ptr<float>(), grad.data_ptr<float>(), m.data_ptr<float>(), v.data_ptr<float>(), p.numel(),
+              clip_value, c);
+    // Written in place as the kernels would: autograd's check of saved tensors sees it.
+    for (const torch::Tensor* t : {&p, &m, &v}) torch::autograd::impl::bump_version(*t);
+    return;
+  }
+  grad.mul_(clip);
+  m.mul_(beta1).add_(grad, 1 - beta1);
+  v.mul_(beta2).addcmul_(grad, grad, 1 - beta2);
+  const torch::Tensor denom = (v.sqrt() / std::sqrt(bias_correction2)).add_(eps);
+  p.addcdiv_(m, denom, -lr / bias_correction1);
 }
 
 }  // namespace
 
-void SetSummedGradients(const std::vector<torch::Tensor>& params,
-                        const std::vector<std::vector<torch::Tensor>>& per_shard, int threads) {
-  ForEachSplit(
-      static_cast<int>(params.size()), threads, [&](int i) { return Elements(params, i); },
-      [&](int i) {
-        torch::Tensor sum;
-        for (const std::vector<torch::Tensor>& grads : per_shard) {
-          if (!grads[i].defined()) continue;
-          if (sum.defined()) {
-            sum.add_(grads[i]);
-          } else {
-            sum = grads[i].clone();  // own storage: a gradient can be a view, .grad must not be
-          }
-        }
-        torch::Tensor param = params[i];  // a handle: mutable_grad() needs a non-const tensor
-        if (sum.defined()) {
-          param.mutable_grad() = sum;
-        } else if (param.grad().defined()) {
-          param.mutable_grad().zero_();  // unused by every shard
-        }
-      });
-}
-
-double ClipGradNorm(const std::vector<torch::Tensor>& params, double max_norm, int threads) {
+double StepOptimiser(torch::optim::Adam& opt, const std::vector<torch::Tensor>& params,
+                     const std::vector<std::vector<torch::Tensor>>& per_shard, double max_norm, int threads) {
+  torch::NoGradGuard no_grad;
+  const int n = static_cast<int>(params.size());
+  if (opt.param_groups().size() != 1 || opt.param_groups()[0].params().size() != params.size() ||
+      !std::equal(params.begin(), params.end(), opt.param_groups()[0].params().begin(),
+                  [](const torch::Tensor& a, const torch::Tensor& b) { return a.is_same(b); })) {
+    throw std::logic_error("StepOptimiser: the optimiser's parameters are not `params`");
+  }
+  auto& group = opt.param_groups()[0];
+  const auto& options = static_cast<const torch::optim::AdamOptions&>(group.options());
+  // Not the trainer's Adam (a restored checkpoint may ask for it): the library's step.
+  const bool library_step = options.weight_decay() != 0.0 || options.amsgrad();
+  // States are created here, before the threads: the optimiser's map is not thread-safe.
+  std::vector<torch::optim::AdamParamState*> states(n, nullptr);
+  for (int i = 0; i < n && !library_step; ++i) {
+    const bool has_grad = params[i].grad().defined() ||
+                          std::any_of(per_shard.begin(), per_shard.end(),
+                                      [&](const std::vector<torch::Tensor>& g) { return g[i].defined(); });
+    if (!has_grad) continue;
+    auto& slot = opt.state()[c10::guts::to_string(params[i].unsafeGetTensorImpl())];
+    if (!slot) {
+      auto st = std::make_unique<torch::optim::AdamParamState>();
+      st->step(0);
+      st->exp_avg(torch::zeros_like(params[i], torch::MemoryFormat::Preserve));
+      st->exp_avg_sq(torch::zeros_like(params[i], torch::MemoryFormat::Preserve));
+      slot = std::move(st);
+    }
+    states[i] = static_cast<torch::optim::AdamParamState*>(slot.get());
+  }
+  auto cost = [&](int i) { return params[i].numel(); };
+  // Section 1: the sums and each parameter's norm.
+  std::vector<torch::Tensor> norms(n);
+  ForEachSplit(n, threads, cost, [&](int i) {
+    SumShardGradients(params[i], per_shard, i);
+    if (params[i].grad().defined()) norms[i] = params[i].grad().norm(2.0);
+  });
+  // clip_grad_norm_'s total norm and coefficient, over the parameters with a gradient.
   std::vector<torch::Tensor> with_grad;
-  for (const torch::Tensor& p : params) {
-    if (p.grad().defined()) with_grad.push_back(p);
+  for (const torch::Tensor& norm : norms) {
+    if (norm.defined()) with_grad.push_back(norm);
   }
   if (with_grad.empty()) return 0.0;
-  const int n = static_cast<int>(with_grad.size());
-  auto cost = [&](int i) { return Elements(with_grad, i); };
-  std::vector<torch::Tensor> norms(n);
-  ForEachSplit(n, threads, cost, [&](int i) { norms[i] = with_grad[i].grad().data().norm(2.0); });
-  torch::NoGradGuard no_grad;
-  const torch::Tensor total = n == 1 ? norms[0] : torch::stack(norms).norm(2.0);
-  const torch::Tensor coef = torch::clamp(max_norm / (total + 1e-6), c10::nullopt, 1.0);
-  ForEachSplit(n, threads, cost, [&](int i) { with_grad[i].grad().data().mul_(coef); });
+  const torch::Tensor total = with_grad.size() == 1 ? with_grad[0] : torch::stack(with_grad).norm(2.0);
+  const torch::Tensor clip = torch::clamp(max_norm / (total + 1e-6), c10::nullopt, 1.0);
+  const float clip_value = clip.item<float>();  // the float mul_(clip) multiplies by
+  // Section 2: each parameter's clipped gradient and Adam step.
+  ForEachSplit(n, threads, cost, [&](int i) {
+    if (!params[i].grad().defined()) return;
+    if (library_step) {
+      params[i].grad().mul_(clip);
+    } else {
+      AdamParameterStep(params[i], states[i], options, clip, clip_value);
+    }
+  });
+  if (library_step) opt.step();
   return total.item<double>();
-}
-
-void AdamStep(torch::optim::Adam& opt, int threads) {
-  torch::NoGradGuard no_grad;
-  for (auto& group : opt.param_groups()) {
-    const auto& options = static_cast<const torch::optim::AdamOptions&>(group.options());
-    if (options.weight_decay() != 0.0 || options.amsgrad()) {
-      opt.step();  // not the trainer's Adam (a restored checkpoint may ask for it): the library's
-      return;
-    }
-    const std::vector<torch::Tensor>& params = group.params();
-    // States are created here, before the threads: the optimiser's map is not thread-safe.
-    std::vector<torch::optim::AdamParamState*> states(params.size(), nullptr);
-    for (std::size_t i = 0; i < params.size(); ++i) {
-      const torch::Tensor& p = params[i];
-      if (!p.grad().defined()) continue;
-      auto& slot = opt.state()[c10::guts::to_string(p.unsafeGetTensorImpl())];
-      if (!slot) {
-        auto st = std::make_unique<torch::optim::AdamParamState>();
-        st->step(0);
-        st->exp_avg(torch::zeros_like(p, torch::MemoryFormat::Preserve));
-        st->exp_avg_sq(torch::zeros_like(p, torch::MemoryFormat::Preserve));
-        slot = std::move(st);
-      }
-      states[i] = static_cast<torch::optim::AdamParamState*>(slot.get());
-    }
-    const double lr = options.lr(), eps = options.eps();
-    const double beta1 = std::get<0>(options.betas()), beta2 = std::get<1>(options.betas());
-    ForEachSplit(
-        static_cast<int>(params.size()), threads, [&](int i) { return Elements(params, static_cast<int>(i)); },
-        [&](int i) {
-          torch::optim::AdamParamState* st = states[i];
-          if (!st) return;
-          torch::Tensor p = params[i];
-          const torch::Tensor& grad = p.grad();
-          st->step(st->step() + 1);
-          const double bias_correction1 = 1 - std::pow(beta1, st->step());
-          const double bias_correction2 = 1 - std::pow(beta2, st->step());
-          torch::Tensor& m = st->exp_avg();
-          torch::Tensor& v = st->exp_avg_sq();
-          if (FusedAdamApplies({&p, &grad, &m, &v})) {
-            // The scalars as LibTorch converts them for a float tensor.
-            const AdamScalars c{float(beta1), float(1 - beta1), float(beta2), float(1 - beta2),
-                                float(std::sqrt(bias_correction2)), float(eps), float(-lr / bias_correction1)};
-            FusedAdam(p.data_ptr<float>(), grad.data_ptr<float>(), m.data_ptr<float>(), v.data_ptr<float>(),
-                      p.numel(), c);
-            // Written in place as the kernels would: autograd's check of saved tensors sees it.
-            for (const torch::Tensor* t : {&p, &m, &v}) torch::autograd::impl::bump_version(*t);
-            return;
-          }
-          m.mul_(beta1).add_(grad, 1 - beta1);
-          v.mul_(beta2).addcmul_(grad, grad, 1 - beta2);
-          const torch::Tensor denom = (v.sqrt() / std::sqrt(bias_correction2)).add_(eps);
-          p.addcdiv_(m, denom, -lr / bias_correction1);
-        });
-  }
 }
 
 }  // namespace vp::learning

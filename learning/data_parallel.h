@@ -43,23 +43,17 @@ void RunShards(int shards, const std::function<void(int k)>& fn);
 /// use), without touching any parameter's .grad: safe to call from several threads at once.
 std::vector<torch::Tensor> Gradients(const torch::Tensor& loss, const std::vector<torch::Tensor>& params);
 
-/// Sets each parameter's .grad to the sum over shards (in shard order) of its gradients; a
-/// parameter no shard has a gradient for gets a zero .grad if it had one (what zero_grad before
-/// this call would give: it replaces optimiser.zero_grad(), whose fills were thrown away).
-/// The parameters are shared out over `threads` (each parameter's sum is its own).
-void SetSummedGradients(const std::vector<torch::Tensor>& params,
-                        const std::vector<std::vector<torch::Tensor>>& per_shard, int threads = 1);
-
-// The steps between two minibatches, per parameter and so split over threads by parameter:
-// the same LibTorch operations on each parameter as the library's own functions, so the same
-// bits for any number of threads (tests/learning/ppo_test.cc compares them).
-
-/// torch::nn::utils::clip_grad_norm_(params, max_norm) (2-norm); returns the total norm.
-double ClipGradNorm(const std::vector<torch::Tensor>& params, double max_norm, int threads = 1);
-
-/// torch::optim::Adam::step() for an Adam without weight decay or AMSGrad (the trainer's), the
-/// same bits: on a CPU with AVX2 and FMA each parameter in one pass (data_parallel.cc says how
-/// its elements match LibTorch's seven kernels), elsewhere those kernels.
-void AdamStep(torch::optim::Adam& opt, int threads = 1);
+/// One optimiser step from the shards' gradients, with the bits of the library's way
+/// (tests/learning/ppo_test.cc compares them):
+///   opt.zero_grad(); each .grad = the sum over shards in shard order (a parameter no shard has a
+///   gradient for keeps a zeroed .grad if it had one);
+///   torch::nn::utils::clip_grad_norm_(params, max_norm); opt.step().
+/// `opt` must be a one-group Adam over exactly `params`. The parameters are shared out over
+/// `threads` in two parallel sections (sum and norms; clip and Adam), each parameter's work its
+/// own, so the bits do not depend on `threads`; on a CPU with AVX2 and FMA, clip and Adam are
+/// one pass per parameter (data_parallel.cc says how its elements match LibTorch's kernels).
+/// Returns the total gradient norm before clipping (0 if no parameter has a gradient).
+double StepOptimiser(torch::optim::Adam& opt, const std::vector<torch::Tensor>& params,
+                     const std::vector<std::vector<torch::Tensor>>& per_shard, double max_norm, int threads = 1);
 
 }  // namespace vp::learning

@@ -105,8 +105,8 @@ struct PhaseTimes {
   // With rollouts flown in parts side by side, their wall time is shared out over simulate,
   // observe and infer in the parts' own proportions.
   double forward = 0.0;   ///< PPO update: forward pass and loss
-  double backward = 0.0;  ///< PPO update: backward pass and gradient clipping
-  double optimise = 0.0;  ///< PPO update: Adam steps
+  double backward = 0.0;  ///< PPO update: backward pass
+  double optimise = 0.0;  ///< PPO update: the shards' gradients summed, clipped, Adam's step
   std::int64_t agents = 0, entities = 0;  ///< rollout agent rows and the entities they saw
   double Total() const { return simulate + observe + infer + forward + backward + optimise; }
 };

@@ -429,15 +429,11 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& 
       const double parallel = Seconds(t, &t);
       const double shard0 = shard0_forward + shard0_backward;
       times->forward += shard0 > 0.0 ? parallel * shard0_forward / shard0 : 0.0;
-      // Only `params` are read below (clip, and the optimiser stepping them).
-      SetSummedGradients(params, grads, s.shards);
-      ClipGradNorm(params, s.max_grad_norm, s.shards);
-      times->backward += (shard0 > 0.0 ? parallel * shard0_backward / shard0 : parallel) + Seconds(t, &t);
-      if (s.critic_only) {
-        // Only the value head moves: the shared encoder and the actor stay as they are.
-        AdamStep(critic_opt, s.shards);
-      } else {
-        AdamStep(opt, s.shards);
+      times->backward += shard0 > 0.0 ? parallel * shard0_backward / shard0 : parallel;
+      // In the critic's warm-up only the value head moves, with its own optimiser: the shared
+      // encoder and the actor stay as they are.
+      StepOptimiser(s.critic_only ? critic_opt : opt, params, grads, s.max_grad_norm, s.shards);
+      if (!s.critic_only) {
         torch::NoGradGuard no_grad;
         net->log_std.clamp_(s.log_std_min, s.log_std_max);
       }

@@ -274,7 +274,7 @@ TEST(PpoUpdateTest, ASplitUpdateGivesTheSameBytesEveryRun) {
 // Adam::step, bit for bit, over several steps (the states are created on the first).
 TEST(ParameterStepsTest, SplitOverThreadsTheSameBitsAsTheLibrary) {
   NetConfig c;
-  c.hidden1 = 24;
+  c.hidden1 = 24;  // sizes that leave a scalar tail after the 8-wide vector body
   c.hidden2 = 40;
   torch::manual_seed(11);
   PolicyNet reference(c), split(c);
@@ -287,34 +287,31 @@ TEST(ParameterStepsTest, SplitOverThreadsTheSameBitsAsTheLibrary) {
   torch::optim::Adam opt_r(pr, torch::optim::AdamOptions(3e-3).betas({0.8, 0.99})),
       opt_s(ps, torch::optim::AdamOptions(3e-3).betas({0.8, 0.99}));
   for (int step = 0; step < 4; ++step) {
-    // Two shards' gradients of random size, the first step large enough to be clipped.
-    // From step 2 on, parameter 1 gets no gradient from either shard (an unused parameter).
-    std::vector<std::vector<torch::Tensor>> grads(2);
+    // Three shards' gradients of random size, the first step large enough to be clipped.
+    // From step 2 on, parameter 1 gets no gradient from any shard (an unused parameter).
+    std::vector<std::vector<torch::Tensor>> grads(3);
     for (auto& g : grads) {
       for (const auto& p : pr) g.push_back(torch::randn_like(p) * (step == 0 ? 5.0 : 0.01));
       if (step >= 2) g[1] = torch::Tensor();
     }
-    // The library's way: zero_grad, then each parameter's shard gradients summed in order.
+    // The library's way: zero_grad, each parameter's shard gradients summed in order, clip, step.
     opt_r.zero_grad();
     for (std::size_t i = 0; i < pr.size(); ++i) {
       if (!grads[0][i].defined()) continue;
       torch::Tensor p = pr[i];
-      p.mutable_grad() = grads[0][i].clone().add_(grads[1][i]);
-    }
-    // Ours: no zero_grad (SetSummedGradients replaces it).
-    SetSummedGradients(ps, grads, 3);
-    if (step >= 2) {
-      EXPECT_TRUE(ps[1].grad().defined());
-      EXPECT_EQ(ps[1].grad().abs().sum().item<double>(), 0.0) << "an unused parameter's gradient is zeroed";
+      p.mutable_grad() = grads[0][i].clone().add_(grads[1][i]).add_(grads[2][i]);
     }
     const double norm_r = torch::nn::utils::clip_grad_norm_(pr, 0.5);
-    const double norm_s = ClipGradNorm(ps, 0.5, 2);
+    opt_r.step();
+    const double norm_s = StepOptimiser(opt_s, ps, grads, 0.5, /*threads=*/2);
     EXPECT_EQ(norm_r, norm_s) << "step " << step;
     if (step == 0) {
       EXPECT_GT(norm_r, 0.5);  // clipped
     }
-    opt_r.step();
-    AdamStep(opt_s, 2);
+    if (step >= 2) {
+      EXPECT_TRUE(ps[1].grad().defined());
+      EXPECT_EQ(ps[1].grad().abs().sum().item<double>(), 0.0) << "an unused parameter's gradient is zeroed";
+    }
     for (std::size_t i = 0; i < pr.size(); ++i) {
       EXPECT_TRUE(torch::equal(pr[i].grad(), ps[i].grad())) << "step " << step << " gradient " << i;
       EXPECT_TRUE(torch::equal(pr[i], ps[i])) << "step " << step << " parameter " << i;
@@ -327,6 +324,16 @@ TEST(ParameterStepsTest, SplitOverThreadsTheSameBitsAsTheLibrary) {
       EXPECT_TRUE(torch::equal(sr.exp_avg_sq(), ss.exp_avg_sq())) << "step " << step << " exp_avg_sq " << i;
     }
   }
+}
+
+TEST(ParameterStepsTest, RefusesAnOptimiserOverOtherParameters) {
+  NetConfig c;
+  PolicyNet net(c);
+  const std::vector<torch::Tensor> all = net->parameters(), critic = net->critic_parameters();
+  torch::optim::Adam critic_opt(critic, torch::optim::AdamOptions(1e-3));
+  std::vector<std::vector<torch::Tensor>> grads(1);
+  for (const auto& p : all) grads[0].push_back(torch::zeros_like(p));
+  EXPECT_THROW(StepOptimiser(critic_opt, all, grads, 0.5), std::logic_error);
 }
 
 }  // namespace
