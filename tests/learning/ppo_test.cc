@@ -3,11 +3,14 @@
 // split over threads (data_parallel.h).
 
 #include "core/base/rng.h"
+#include "learning/cpu_allocator.h"
 #include "learning/data_parallel.h"
 #include "learning/policy_net.h"
 #include "learning/ppo.h"
 
 #include <gtest/gtest.h>
+
+#include <thread>
 
 #include <cmath>
 #include <stdexcept>
@@ -334,6 +337,50 @@ TEST(ParameterStepsTest, RefusesAnOptimiserOverOtherParameters) {
   std::vector<std::vector<torch::Tensor>> grads(1);
   for (const auto& p : all) grads[0].push_back(torch::zeros_like(p));
   EXPECT_THROW(StepOptimiser(critic_opt, all, grads, 0.5), std::logic_error);
+}
+
+
+TEST(CachingCpuAllocatorTest, SizeClassesHoldTheirBlocks) {
+  // Every size up to 64 kB, then around each class boundary up to the largest class.
+  for (std::size_t n = 1; n <= 65536; ++n) {
+    const int c = detail::SizeClass(n);
+    ASSERT_GE(c, 0) << n;
+    ASSERT_GE(detail::SizeClassBytes(c), n) << n;
+    if (c > 0) {
+      ASSERT_LT(detail::SizeClassBytes(c - 1), n) << n << ": not the smallest class";
+    }
+  }
+  int last = 0;
+  for (int c = 1; detail::SizeClass(detail::SizeClassBytes(c)) == c; ++c) {
+    const std::size_t bytes = detail::SizeClassBytes(c);
+    EXPECT_EQ(detail::SizeClass(bytes + 1), c + 1 < 72 ? c + 1 : -1) << bytes;
+    EXPECT_LE(bytes - detail::SizeClassBytes(c - 1), bytes / 5) << "at most a fifth unused";
+    last = c;
+  }
+  EXPECT_EQ(last, 71);
+  EXPECT_EQ(detail::SizeClass(std::size_t(1) << 40), -1);
+}
+
+TEST(CachingCpuAllocatorTest, ReusesFreedBlocksOnTheirThread) {
+  if (!UseCachingCpuAllocator()) GTEST_SKIP() << "not used with AddressSanitizer";
+  // Aligned and usable at every size, none cached above the largest class.
+  for (std::int64_t n : {0, 1, 63, 1000, 1 << 20, 15 << 20}) {
+    torch::Tensor t = torch::full({n}, 2.0f);
+    EXPECT_EQ(reinterpret_cast<std::uintptr_t>(t.data_ptr()) % 64, 0u) << n;
+    EXPECT_EQ(t.sum().item<double>(), 2.0 * n);
+  }
+  const void* freed;
+  {
+    torch::Tensor t = torch::empty({1000});
+    freed = t.data_ptr();
+  }
+  EXPECT_EQ(torch::empty({990}).data_ptr(), freed) << "the same class, handed out again";
+  // A block taken here and freed on another thread comes back here.
+  torch::Tensor t = torch::empty({5000});
+  const void* moved = t.data_ptr();
+  std::thread([t = std::move(t)]() mutable { t = torch::Tensor(); }).join();
+  EXPECT_EQ(torch::zeros({5000}).data_ptr(), moved);
+  EXPECT_EQ(torch::zeros({5000}).sum().item<double>(), 0.0);
 }
 
 }  // namespace
