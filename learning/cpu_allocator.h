@@ -11,11 +11,14 @@
 namespace vp::learning {
 
 /// Makes the caching allocator LibTorch's CPU allocator for the rest of the process (once;
-/// later calls do nothing). Tensors allocated before keep their own deleter. Not in a build
-/// with AddressSanitizer, which is to see every allocation: returns whether it is in use.
+/// later calls do nothing). Tensors allocated before keep their own deleter. The trainer calls
+/// it as it starts, before its threads: c10 allows the switch only while no other thread
+/// allocates. Not in a build with a sanitizer, which is to see every allocation: returns
+/// whether it is in use.
 bool UseCachingCpuAllocator();
 
 namespace detail {
+constexpr int kSizeClasses = 72;  ///< 256 bytes to 56 MB
 /// The size class of a block of n bytes (-1: too large to cache), and its usable bytes.
 int SizeClass(std::size_t n);
 std::size_t SizeClassBytes(int size_class);

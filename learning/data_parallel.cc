@@ -11,6 +11,8 @@
 #include <atomic>
 #include <cmath>
 #include <condition_variable>
+#include <cstdlib>
+#include <cstring>
 #include <exception>
 #include <mutex>
 #include <thread>
@@ -197,9 +199,9 @@ void ForEachSplit(int n, int threads, const std::function<std::int64_t(int)>& co
 
 // Adam's step for one parameter in one pass over its four arrays, where LibTorch makes seven
 // passes (for a network of this size most of the step's time: 250 us against 33 us for NNO's
-// 89 000 parameters on one core). Every element is computed as LibTorch's kernels compute it
-// on this kind of CPU, vector body or scalar tail (checked on 4 million random elements; the
-// bit comparison with Adam::step is ParameterStepsTest):
+// 89 000 parameters on one core). Every element is computed as LibTorch's AVX2 and AVX-512
+// kernels compute it (Debian's build; they use FMA), vector body or scalar tail (checked on 4
+// million random elements; ParameterStepsTest compares with Adam::step bit for bit):
 //   exp_avg.mul_(b1).add_(g, 1 - b1)            -> fma(g, 1 - b1, m * b1)
 //   exp_avg_sq.mul_(b2).addcmul_(g, g, 1 - b2)  -> fma((1 - b2) * g, g, v * b2)
 //   (exp_avg_sq.sqrt() / s2).add_(eps)          -> sqrt(v) / s2 + eps   (a division, no reciprocal)
@@ -238,23 +240,34 @@ __attribute__((target("avx2,fma"))) void FusedAdam(float* p, float* g, float* m,
   }
 }
 
-// LibTorch's kernels use FMA only where the CPU has it; elsewhere its own kernels are used.
+// Only where LibTorch runs those kernels: a CPU with AVX2 and FMA, and no
+// ATEN_CPU_CAPABILITY asking for its baseline kernels (which round without FMA). Elsewhere
+// LibTorch's own operations are used.
 bool FusedAdamRuns() {
-  static const bool supported = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  return supported;
+  static const bool runs = [] {
+    const char* capability = std::getenv("ATEN_CPU_CAPABILITY");
+    const bool vector_kernels = !capability || !*capability || std::strcmp(capability, "avx2") == 0 ||
+                                std::strcmp(capability, "avx512") == 0;
+    return vector_kernels && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  }();
+  return runs;
 }
 #else
 void FusedAdam(float*, float*, float*, float*, std::int64_t, float, const AdamScalars&) {}
 bool FusedAdamRuns() { return false; }
 #endif
 
+// A dense float CPU tensor whose memory holds its values as they read (no lazy negation, not
+// a zero tensor without memory).
 bool PlainFloats(const torch::Tensor& t) {
-  return t.scalar_type() == torch::kFloat32 && t.is_contiguous() && t.device().type() == torch::kCPU;
+  return t.layout() == torch::kStrided && t.scalar_type() == torch::kFloat32 && t.device().type() == torch::kCPU &&
+         t.is_contiguous() && !t.is_neg() && !t._is_zerotensor();
 }
 
 // params[i].grad = the sum of the shards' gradients of parameter i, in shard order (as
 // grads[0].clone().add_(grads[1])...: one float addition per element and shard); zeroed if no
-// shard has one (what zero_grad would have left). The buffer is .grad's own when it fits.
+// shard has one (what zero_grad would have left). The sum is written into .grad's own buffer
+// when it fits (a plain tensor outside any graph), else into a new one.
 void SumShardGradients(const torch::Tensor& param, const std::vector<std::vector<torch::Tensor>>& per_shard,
                        int i) {
   std::vector<const torch::Tensor*> parts;
@@ -276,11 +289,20 @@ void SumShardGradients(const torch::Tensor& param, const std::vector<std::vector
     grad = sum;
     return;
   }
-  if (!grad.defined() || !PlainFloats(grad) || grad.sizes() != param.sizes()) grad = torch::empty_like(*parts[0]);
+  if (!grad.defined() || !PlainFloats(grad) || grad.sizes() != param.sizes() || grad.requires_grad()) {
+    grad = torch::empty_like(*parts[0]);
+  }
+  torch::autograd::impl::bump_version(grad);  // written in place
   float* out = grad.data_ptr<float>();
   const std::int64_t n = grad.numel();
-  std::copy_n(parts[0]->data_ptr<float>(), n, out);
-  for (std::size_t s = 1; s < parts.size(); ++s) {
+  const float* first = parts[0]->data_ptr<float>();
+  if (parts.size() == 1) {
+    std::copy_n(first, n, out);
+    return;
+  }
+  const float* second = parts[1]->data_ptr<float>();
+  for (std::int64_t j = 0; j < n; ++j) out[j] = first[j] + second[j];
+  for (std::size_t s = 2; s < parts.size(); ++s) {
     const float* in = parts[s]->data_ptr<float>();
     for (std::int64_t j = 0; j < n; ++j) out[j] += in[j];
   }
@@ -298,14 +320,15 @@ void AdamParameterStep(torch::Tensor p, torch::optim::AdamParamState* st, const 
   const double beta1 = std::get<0>(options.betas()), beta2 = std::get<1>(options.betas());
   const double bias_correction1 = 1 - std::pow(beta1, st->step());
   const double bias_correction2 = 1 - std::pow(beta2, st->step());
-  if (FusedAdamRuns() && PlainFloats(p) && PlainFloats(grad) && PlainFloats(m) && PlainFloats(v)) {
+  const auto fits = [&](const torch::Tensor& t) { return PlainFloats(t) && t.sizes() == p.sizes(); };
+  if (FusedAdamRuns() && fits(p) && fits(grad) && fits(m) && fits(v)) {
     // The scalars as LibTorch converts them for a float tensor.
     const AdamScalars c{float(beta1), float(1 - beta1), float(beta2), float(1 - beta2),
                         float(std::sqrt(bias_correction2)), float(eps), float(-lr / bias_correction1)};
     FusedAdam(p.data_ptr<float>(), grad.data_ptr<float>(), m.data_ptr<float>(), v.data_ptr<float>(), p.numel(),
               clip_value, c);
     // Written in place as the kernels would: autograd's check of saved tensors sees it.
-    for (const torch::Tensor* t : {&p, &m, &v}) torch::autograd::impl::bump_version(*t);
+    for (const torch::Tensor* t : {&p, &grad, &m, &v}) torch::autograd::impl::bump_version(*t);
     return;
   }
   grad.mul_(clip);
@@ -325,6 +348,9 @@ double StepOptimiser(torch::optim::Adam& opt, const std::vector<torch::Tensor>& 
       !std::equal(params.begin(), params.end(), opt.param_groups()[0].params().begin(),
                   [](const torch::Tensor& a, const torch::Tensor& b) { return a.is_same(b); })) {
     throw std::logic_error("StepOptimiser: the optimiser's parameters are not `params`");
+  }
+  for (const std::vector<torch::Tensor>& grads : per_shard) {
+    if (grads.size() != params.size()) throw std::logic_error("StepOptimiser: a shard's gradients are not one per parameter");
   }
   auto& group = opt.param_groups()[0];
   const auto& options = static_cast<const torch::optim::AdamOptions&>(group.options());

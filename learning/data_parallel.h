@@ -48,7 +48,9 @@ std::vector<torch::Tensor> Gradients(const torch::Tensor& loss, const std::vecto
 ///   opt.zero_grad(); each .grad = the sum over shards in shard order (a parameter no shard has a
 ///   gradient for keeps a zeroed .grad if it had one);
 ///   torch::nn::utils::clip_grad_norm_(params, max_norm); opt.step().
-/// `opt` must be a one-group Adam over exactly `params`. The parameters are shared out over
+/// `opt` must be a one-group Adam over exactly `params`, with one gradient (or none) per
+/// parameter from each shard. Unlike zero_grad, a .grad that is a plain tensor is overwritten
+/// in place, not replaced. The parameters are shared out over
 /// `threads` in two parallel sections (sum and norms; clip and Adam), each parameter's work its
 /// own, so the bits do not depend on `threads`; on a CPU with AVX2 and FMA, clip and Adam are
 /// one pass per parameter (data_parallel.cc says how its elements match LibTorch's kernels).

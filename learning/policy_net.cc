@@ -1,7 +1,5 @@
 #include "learning/policy_net.h"
 
-#include "learning/cpu_allocator.h"
-
 #include "core/base/atomic_file.h"
 #include "core/base/config_reader.h"
 #include "core/base/format.h"
@@ -330,8 +328,6 @@ void SetComputeThreads(int threads) {
   }();
   (void)tuned;
 #endif
-  // Tensors' memory is kept even closer at hand: by size class, per thread.
-  UseCachingCpuAllocator();
 }
 
 torch::Tensor GaussianLogProb(const torch::Tensor& u, const torch::Tensor& mean,

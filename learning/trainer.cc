@@ -9,6 +9,7 @@
 #include "core/simulator.h"
 #include "core/vector_env.h"
 #include "learning/behaviour_cloning.h"
+#include "learning/cpu_allocator.h"
 #include "learning/data_parallel.h"
 #include "learning/policy_file.h"
 #include "learning/policy_inference.h"
@@ -919,7 +920,8 @@ struct LocalTrainer::Impl {
   Impl(const TrainConfig& c, std::vector<TrainWorld> w, std::uint64_t seed)
       : config(c),
         worlds(std::move(w)),
-        net((SetComputeThreads(1), torch::manual_seed(seed), PolicyNet(MakeNetConfig(c)))),
+        // The caching allocator (cpu_allocator.h) is switched on before any training thread runs.
+        net((UseCachingCpuAllocator(), SetComputeThreads(1), torch::manual_seed(seed), PolicyNet(MakeNetConfig(c)))),
         opt(net->parameters(), torch::optim::AdamOptions(c.learning_rate).betas({c.adam_beta1, c.adam_beta2})),
         critic_opt(net->critic_parameters(),
                    torch::optim::AdamOptions(c.learning_rate).betas({c.adam_beta1, c.adam_beta2})),

@@ -10,6 +10,7 @@
 #include "core/simulator.h"
 #include "learning/policy_inference.h"
 #include "learning/policy_net.h"
+#include "learning/cpu_allocator.h"
 #include "learning/data_parallel.h"
 #include "learning/ppo.h"
 
@@ -158,6 +159,7 @@ vp::learning::Rollout MakeRollout(double range, int samples) {
 constexpr int kRolloutSamples = 4096;
 
 void BM_PpoUpdate(benchmark::State& bench) {
+  vp::learning::UseCachingCpuAllocator();  // as the trainer does
   vp::learning::SetComputeThreads(1);
   vp::learning::NetConfig c;
   c.encoder = static_cast<EncoderKind>(bench.range(0));

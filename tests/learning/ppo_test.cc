@@ -8,12 +8,13 @@
 #include "learning/policy_net.h"
 #include "learning/ppo.h"
 
+#include <c10/core/CPUAllocator.h>
 #include <gtest/gtest.h>
 
-#include <thread>
-
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
+#include <thread>
 
 namespace vp::learning {
 namespace {
@@ -275,38 +276,72 @@ TEST(PpoUpdateTest, ASplitUpdateGivesTheSameBytesEveryRun) {
 
 // The per-parameter steps split over threads against LibTorch's own clip_grad_norm_ and
 // Adam::step, bit for bit, over several steps (the states are created on the first).
-TEST(ParameterStepsTest, SplitOverThreadsTheSameBitsAsTheLibrary) {
+// The same bytes (torch::equal would take -0 for +0).
+bool SameBytes(const torch::Tensor& a, const torch::Tensor& b) {
+  if (a.defined() != b.defined()) return false;
+  if (!a.defined()) return true;
+  const torch::Tensor x = a.contiguous(), y = b.contiguous();
+  return x.sizes() == y.sizes() && x.scalar_type() == y.scalar_type() &&
+         std::memcmp(x.data_ptr(), y.data_ptr(), x.nbytes()) == 0;
+}
+
+const torch::optim::AdamParamState* AdamState(torch::optim::Adam& opt, const torch::Tensor& p) {
+  auto it = opt.state().find(c10::guts::to_string(p.unsafeGetTensorImpl()));
+  return it == opt.state().end() ? nullptr : static_cast<const torch::optim::AdamParamState*>(it->second.get());
+}
+
+struct StepCase {
+  int threads, shards;
+  double weight_decay;       // non-zero: the library's own step (StepOptimiser's fallback)
+  bool strided_gradients;    // shard gradients as non-contiguous views
+};
+
+// Four steps of StepOptimiser against the library's way on twin networks: zero_grad, each
+// parameter's shard gradients summed in order, clip_grad_norm_, Adam::step. The first step is
+// large enough to be clipped; from step 2 on parameter 1 gets no gradient from any shard (an
+// unused parameter), and parameter 2 never gets one (no Adam state).
+void ExpectLibraryBits(const StepCase& t) {
+  SCOPED_TRACE(testing::Message() << "threads " << t.threads << ", shards " << t.shards << ", weight decay "
+                                  << t.weight_decay << ", strided " << t.strided_gradients);
   NetConfig c;
-  c.hidden1 = 24;  // sizes that leave a scalar tail after the 8-wide vector body
+  // Widths whose parameters are not all multiples of 8 elements: the fused pass's scalar tail
+  // runs (also on the 10-, 3- and 1-element parameters).
+  c.hidden1 = 21;
   c.hidden2 = 40;
   torch::manual_seed(11);
   PolicyNet reference(c), split(c);
+  const std::vector<torch::Tensor> pr = reference->parameters(), ps = split->parameters();
   {
     torch::NoGradGuard no_grad;
-    auto pr = reference->parameters(), ps = split->parameters();
     for (std::size_t i = 0; i < pr.size(); ++i) ps[i].copy_(pr[i]);
   }
-  const std::vector<torch::Tensor> pr = reference->parameters(), ps = split->parameters();
-  torch::optim::Adam opt_r(pr, torch::optim::AdamOptions(3e-3).betas({0.8, 0.99})),
-      opt_s(ps, torch::optim::AdamOptions(3e-3).betas({0.8, 0.99}));
+  const auto options = torch::optim::AdamOptions(3e-3).betas({0.8, 0.99}).weight_decay(t.weight_decay);
+  torch::optim::Adam opt_r(pr, options), opt_s(ps, options);
   for (int step = 0; step < 4; ++step) {
-    // Three shards' gradients of random size, the first step large enough to be clipped.
-    // From step 2 on, parameter 1 gets no gradient from any shard (an unused parameter).
-    std::vector<std::vector<torch::Tensor>> grads(3);
+    std::vector<std::vector<torch::Tensor>> grads(t.shards);
     for (auto& g : grads) {
-      for (const auto& p : pr) g.push_back(torch::randn_like(p) * (step == 0 ? 5.0 : 0.01));
+      for (const auto& p : pr) {
+        const double scale = step == 0 ? 5.0 : 0.01;
+        if (t.strided_gradients && p.dim() == 2) {
+          g.push_back((torch::randn({p.size(1), p.size(0)}) * scale).t());  // a transposed view
+        } else {
+          g.push_back(torch::randn_like(p) * scale);
+        }
+      }
       if (step >= 2) g[1] = torch::Tensor();
+      g[2] = torch::Tensor();
     }
-    // The library's way: zero_grad, each parameter's shard gradients summed in order, clip, step.
     opt_r.zero_grad();
     for (std::size_t i = 0; i < pr.size(); ++i) {
       if (!grads[0][i].defined()) continue;
+      torch::Tensor sum = grads[0][i].clone();
+      for (int k = 1; k < t.shards; ++k) sum.add_(grads[k][i]);
       torch::Tensor p = pr[i];
-      p.mutable_grad() = grads[0][i].clone().add_(grads[1][i]).add_(grads[2][i]);
+      p.mutable_grad() = sum;
     }
     const double norm_r = torch::nn::utils::clip_grad_norm_(pr, 0.5);
     opt_r.step();
-    const double norm_s = StepOptimiser(opt_s, ps, grads, 0.5, /*threads=*/2);
+    const double norm_s = StepOptimiser(opt_s, ps, grads, 0.5, t.threads);
     EXPECT_EQ(norm_r, norm_s) << "step " << step;
     if (step == 0) {
       EXPECT_GT(norm_r, 0.5);  // clipped
@@ -316,17 +351,25 @@ TEST(ParameterStepsTest, SplitOverThreadsTheSameBitsAsTheLibrary) {
       EXPECT_EQ(ps[1].grad().abs().sum().item<double>(), 0.0) << "an unused parameter's gradient is zeroed";
     }
     for (std::size_t i = 0; i < pr.size(); ++i) {
-      EXPECT_TRUE(torch::equal(pr[i].grad(), ps[i].grad())) << "step " << step << " gradient " << i;
-      EXPECT_TRUE(torch::equal(pr[i], ps[i])) << "step " << step << " parameter " << i;
-      const auto& sr = static_cast<const torch::optim::AdamParamState&>(
-          *opt_r.state().at(c10::guts::to_string(pr[i].unsafeGetTensorImpl())));
-      const auto& ss = static_cast<const torch::optim::AdamParamState&>(
-          *opt_s.state().at(c10::guts::to_string(ps[i].unsafeGetTensorImpl())));
-      EXPECT_EQ(sr.step(), ss.step()) << "parameter " << i;
-      EXPECT_TRUE(torch::equal(sr.exp_avg(), ss.exp_avg())) << "step " << step << " exp_avg " << i;
-      EXPECT_TRUE(torch::equal(sr.exp_avg_sq(), ss.exp_avg_sq())) << "step " << step << " exp_avg_sq " << i;
+      EXPECT_TRUE(SameBytes(pr[i].grad(), ps[i].grad())) << "step " << step << " gradient " << i;
+      EXPECT_TRUE(SameBytes(pr[i], ps[i])) << "step " << step << " parameter " << i;
+      const torch::optim::AdamParamState* sr = AdamState(opt_r, pr[i]);
+      const torch::optim::AdamParamState* ss = AdamState(opt_s, ps[i]);
+      ASSERT_EQ(sr == nullptr, ss == nullptr) << "parameter " << i << ": Adam state in one only";
+      EXPECT_EQ(sr == nullptr, i == 2) << "parameter " << i;
+      if (!sr) continue;
+      EXPECT_EQ(sr->step(), ss->step()) << "parameter " << i;
+      EXPECT_TRUE(SameBytes(sr->exp_avg(), ss->exp_avg())) << "step " << step << " exp_avg " << i;
+      EXPECT_TRUE(SameBytes(sr->exp_avg_sq(), ss->exp_avg_sq())) << "step " << step << " exp_avg_sq " << i;
     }
   }
+}
+
+TEST(ParameterStepsTest, SplitOverThreadsTheSameBitsAsTheLibrary) {
+  ExpectLibraryBits({/*threads=*/2, /*shards=*/3, /*weight_decay=*/0.0, /*strided_gradients=*/false});
+  ExpectLibraryBits({1, 1, 0.0, false});
+  ExpectLibraryBits({2, 2, 0.0, true});
+  ExpectLibraryBits({2, 2, 0.01, false});
 }
 
 TEST(ParameterStepsTest, RefusesAnOptimiserOverOtherParameters) {
@@ -338,7 +381,6 @@ TEST(ParameterStepsTest, RefusesAnOptimiserOverOtherParameters) {
   for (const auto& p : all) grads[0].push_back(torch::zeros_like(p));
   EXPECT_THROW(StepOptimiser(critic_opt, all, grads, 0.5), std::logic_error);
 }
-
 
 TEST(CachingCpuAllocatorTest, SizeClassesHoldTheirBlocks) {
   // Every size up to 64 kB, then around each class boundary up to the largest class.
@@ -353,17 +395,18 @@ TEST(CachingCpuAllocatorTest, SizeClassesHoldTheirBlocks) {
   int last = 0;
   for (int c = 1; detail::SizeClass(detail::SizeClassBytes(c)) == c; ++c) {
     const std::size_t bytes = detail::SizeClassBytes(c);
-    EXPECT_EQ(detail::SizeClass(bytes + 1), c + 1 < 72 ? c + 1 : -1) << bytes;
+    EXPECT_EQ(detail::SizeClass(bytes + 1), c + 1 < detail::kSizeClasses ? c + 1 : -1) << bytes;
     EXPECT_LE(bytes - detail::SizeClassBytes(c - 1), bytes / 5) << "at most a fifth unused";
     last = c;
   }
-  EXPECT_EQ(last, 71);
+  EXPECT_EQ(last, detail::kSizeClasses - 1);
   EXPECT_EQ(detail::SizeClass(std::size_t(1) << 40), -1);
 }
 
 TEST(CachingCpuAllocatorTest, ReusesFreedBlocksOnTheirThread) {
   if (!UseCachingCpuAllocator()) GTEST_SKIP() << "not used with AddressSanitizer";
-  // Aligned and usable at every size, none cached above the largest class.
+  // Aligned and usable at every size, the last one above the largest class (not cached).
+  EXPECT_EQ(detail::SizeClass(std::size_t(4) * (15 << 20)), -1);
   for (std::int64_t n : {0, 1, 63, 1000, 1 << 20, 15 << 20}) {
     torch::Tensor t = torch::full({n}, 2.0f);
     EXPECT_EQ(reinterpret_cast<std::uintptr_t>(t.data_ptr()) % 64, 0u) << n;
@@ -381,6 +424,24 @@ TEST(CachingCpuAllocatorTest, ReusesFreedBlocksOnTheirThread) {
   std::thread([t = std::move(t)]() mutable { t = torch::Tensor(); }).join();
   EXPECT_EQ(torch::zeros({5000}).data_ptr(), moved);
   EXPECT_EQ(torch::zeros({5000}).sum().item<double>(), 0.0);
+}
+
+TEST(CachingCpuAllocatorTest, RawBlocksAndBlocksOfEndedThreads) {
+  if (!UseCachingCpuAllocator()) GTEST_SKIP() << "not used with AddressSanitizer";
+  // c10's raw interface (oneDNN's scratch buffers) needs the data pointer as context.
+  c10::Allocator* allocator = c10::GetCPUAllocator();
+  void* raw = allocator->raw_allocate(1000);
+  ASSERT_NE(raw, nullptr);
+  std::memset(raw, 1, 1000);
+  allocator->raw_deallocate(raw);
+  // A block whose thread has ended is freed to the system, not to the ended thread's cache.
+  torch::Tensor orphan;
+  std::thread([&] {
+    orphan = torch::full({3000}, 1.0f);
+    torch::Tensor kept = torch::empty({3000});  // cached on this thread, given back as it ends
+  }).join();
+  EXPECT_EQ(orphan.sum().item<double>(), 3000.0);
+  orphan = torch::Tensor();
 }
 
 }  // namespace
