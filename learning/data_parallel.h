@@ -50,10 +50,10 @@ std::vector<torch::Tensor> Gradients(const torch::Tensor& loss, const std::vecto
 ///   torch::nn::utils::clip_grad_norm_(params, max_norm); opt.step().
 /// `opt` must be a one-group Adam over exactly `params`, with one gradient (or none) per
 /// parameter from each shard. Unlike zero_grad, a .grad that is a plain tensor is overwritten
-/// in place, not replaced. The parameters are shared out over
-/// `threads` in two parallel sections (sum and norms; clip and Adam), each parameter's work its
-/// own, so the bits do not depend on `threads`; on a CPU with AVX2 and FMA, clip and Adam are
-/// one pass per parameter (data_parallel.cc says how its elements match LibTorch's kernels).
+/// in place, not replaced. The parameters are shared out over `threads` in two parallel
+/// sections (sum and norms; clip and Adam), each parameter's work its own, so the bits do not
+/// depend on `threads`. Where LibTorch runs its AVX2 / AVX-512 kernels, clip and Adam are one
+/// pass per parameter (data_parallel.cc says how its elements match those kernels).
 /// Returns the total gradient norm before clipping (0 if no parameter has a gradient).
 double StepOptimiser(torch::optim::Adam& opt, const std::vector<torch::Tensor>& params,
                      const std::vector<std::vector<torch::Tensor>>& per_shard, double max_norm, int threads = 1);

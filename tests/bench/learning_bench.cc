@@ -8,10 +8,10 @@
 
 #include "core/observation.h"
 #include "core/simulator.h"
-#include "learning/policy_inference.h"
-#include "learning/policy_net.h"
 #include "learning/cpu_allocator.h"
 #include "learning/data_parallel.h"
+#include "learning/policy_inference.h"
+#include "learning/policy_net.h"
 #include "learning/ppo.h"
 
 #include <cblas.h>
