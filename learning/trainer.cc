@@ -361,25 +361,32 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& 
   const std::vector<torch::Tensor> all_params = net->parameters(), critic_params = net->critic_parameters();
   const PolicyInputBuilder input_builder(net);  // the statistics do not move during an update
   std::vector<PolicyInputs> inputs(std::max(s.shards, 1));
+  // Each shard's gradients live until that shard's next minibatch, which frees them on the
+  // thread that made them (freed on the caller, they cost it ~1 us each in cache misses).
+  std::vector<std::vector<torch::Tensor>> grads;
+  // The samples' actions, old log-probabilities, advantages, returns and old values in this
+  // epoch's order: each minibatch is a contiguous slice of them.
+  std::vector<float> u(3 * n), lp(n), adv(n), ret(n), v_old(n);
   for (int epoch = 0; epoch < s.epochs && !stats.diverged && !stats.stopped_early; ++epoch) {
     ++stats.epochs_run;
     rng->Shuffle(order.begin(), order.end());
+    auto t = Clock::now();
+    for (int k = 0; k < n; ++k) {
+      const int row = order[k];
+      std::copy_n(&r.actions[3 * row], 3, &u[3 * k]);
+      lp[k] = r.logp[row];
+      adv[k] = r.advantage[row];
+      ret[k] = r.returns[row];
+      v_old[k] = r.value[row];
+    }
+    times->forward += Seconds(t, &t);
     double epoch_kl = 0.0;
     int epoch_steps = 0;
     for (int lo = 0; lo < n; lo += s.minibatch) {
-      auto t = Clock::now();
+      t = Clock::now();
       const int hi = std::min(n, lo + s.minibatch);
-      std::vector<int> rows(order.begin() + lo, order.begin() + hi);
-      const auto m = static_cast<std::int64_t>(rows.size());
-      std::vector<float> u(3 * m), lp(m), adv(m), ret(m), v_old(m);
-      for (std::int64_t k = 0; k < m; ++k) {
-        std::copy(&r.actions[3 * rows[k]], &r.actions[3 * rows[k]] + 3, &u[3 * k]);
-        lp[k] = r.logp[rows[k]];
-        adv[k] = r.advantage[rows[k]];
-        ret[k] = r.returns[rows[k]];
-        v_old[k] = r.value[rows[k]];
-      }
-      torch::Tensor adv_t = torch::from_blob(adv.data(), {m});
+      const auto m = static_cast<std::int64_t>(hi - lo);
+      torch::Tensor adv_t = torch::from_blob(adv.data() + lo, {m});
       if (m > 1) adv_t = (adv_t - adv_t.mean()) / (adv_t.std() + 1e-8);
       // Each shard's loss is its share of the minibatch mean, so the summed gradients are the
       // minibatch's; the entropy term (parameters only) is counted once, in shard 0.
@@ -391,19 +398,20 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& 
         double approx_kl = 0.0, clip_fraction = 0.0, value_loss = 0.0;
       };
       std::vector<ShardStats> shard_stats(plan.count());
-      std::vector<std::vector<torch::Tensor>> grads(plan.count());
+      grads.resize(plan.count());  // fewer only for a minibatch of fewer rows than shards
       double shard0_forward = 0.0, shard0_backward = 0.0;
       RunShards(plan.count(), [&](int k) {
         auto tk = Clock::now();
+        grads[k].clear();
         const std::int64_t b = plan.begin(k), e = plan.end(k);
-        input_builder.Build(r.obs, std::vector<int>(rows.begin() + b, rows.begin() + e), &inputs[k]);
+        input_builder.Build(r.obs, std::vector<int>(order.begin() + lo + b, order.begin() + lo + e), &inputs[k]);
         auto [mean, value] = net->Forward(inputs[k]);
         const torch::Tensor logp =
-            GaussianLogProb(torch::from_blob(u.data() + 3 * b, {e - b, 3}), mean, net->log_std);
-        const PpoLoss loss =
-            ComputePpoLoss(logp, torch::from_blob(lp.data() + b, {e - b}), adv_t.slice(0, b, e), value,
-                           torch::from_blob(ret.data() + b, {e - b}), net->log_std, s.clip, s.value_coef,
-                           s.entropy_coef, torch::from_blob(v_old.data() + b, {e - b}), s.value_clip);
+            GaussianLogProb(torch::from_blob(u.data() + 3 * (lo + b), {e - b, 3}), mean, net->log_std);
+        const PpoLoss loss = ComputePpoLoss(
+            logp, torch::from_blob(lp.data() + lo + b, {e - b}), adv_t.slice(0, b, e), value,
+            torch::from_blob(ret.data() + lo + b, {e - b}), net->log_std, s.clip, s.value_coef, s.entropy_coef,
+            torch::from_blob(v_old.data() + lo + b, {e - b}), s.value_clip);
         torch::Tensor objective;
         if (plan.count() == 1) {
           objective = s.critic_only ? loss.value : loss.total;
@@ -1109,7 +1117,11 @@ struct LocalTrainer::Impl {
         for (const PhaseTimes& t : part_times) busy += t.simulate + t.observe + t.infer;
         const double scale = busy > 0.0 ? wall / busy : 0.0;
         for (int p = 0; p < parts.count(); ++p) {
-          AppendRollout(part[p], r);
+          if (r->size() == 0 && r->episode_reward.empty()) {
+            *r = std::move(part[p]);  // the same as appending it to an empty rollout, without the copy
+          } else {
+            AppendRollout(part[p], r);
+          }
           phase_times.simulate += scale * part_times[p].simulate;
           phase_times.observe += scale * part_times[p].observe;
           phase_times.infer += scale * part_times[p].infer;

@@ -230,17 +230,18 @@ TEST(RunShardsTest, NestedCallsRunEveryShardOnce) {
   EXPECT_EQ(after, 1);  // the pool still works after an exception
 }
 
-// Every parameter after one PPO epoch with the minibatches split into `shards` threads.
-std::vector<torch::Tensor> ParametersAfterUpdate(int shards, bool critic_only) {
+// Every parameter after `epochs` PPO epochs over `samples` samples with the minibatches split
+// into `shards` threads.
+std::vector<torch::Tensor> ParametersAfterUpdate(int shards, bool critic_only, int samples = 96, int epochs = 1) {
   torch::manual_seed(5);
   NetConfig c;
   c.hidden1 = c.hidden2 = 32;
   PolicyNet net(c);
-  Rollout r = RandomRollout(net, 96, 11);
+  Rollout r = RandomRollout(net, samples, 11);
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(1e-2));
   torch::optim::Adam critic_opt(net->critic_parameters(), torch::optim::AdamOptions(1e-2));
   PpoSettings s;
-  s.epochs = 1;
+  s.epochs = epochs;
   s.minibatch = 32;
   s.shards = shards;
   s.critic_only = critic_only;
@@ -266,6 +267,16 @@ TEST(PpoUpdateTest, SplittingTheMinibatchOverThreadsTakesTheSameStepsUpToRoundin
       moved = std::max(moved, (whole[i] - start[i]).abs().max().item<double>());
     }
     EXPECT_GT(moved, 1e-3) << "the update must move the parameters for the comparison to mean anything";
+  }
+}
+
+// 97 samples in minibatches of 32: the last has one row, so it runs on one shard of three, and
+// the next epoch's minibatches on all three again (no shard's older gradients may count).
+TEST(PpoUpdateTest, AMinibatchOfFewerRowsThanShardsStillTakesTheWholeMinibatchsStep) {
+  const std::vector<torch::Tensor> whole = ParametersAfterUpdate(1, false, 97, 2);
+  const std::vector<torch::Tensor> split = ParametersAfterUpdate(3, false, 97, 2);
+  for (std::size_t i = 0; i < whole.size(); ++i) {
+    EXPECT_TRUE(torch::allclose(whole[i], split[i], /*rtol=*/1e-4, /*atol=*/1e-5)) << "parameter " << i;
   }
 }
 
