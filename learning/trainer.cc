@@ -25,6 +25,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <future>
 #include <iostream>
 #include <map>
 #include <numeric>
@@ -507,7 +509,7 @@ struct TrainerState {
   std::vector<CurveRow> curve;
 };
 
-void WriteCurve(const std::string& path, const std::vector<CurveRow>& curve) {
+std::string CurveCsv(const std::vector<CurveRow>& curve) {
   std::ostringstream out;
   out << "env_steps,agent_steps,mean_episode_reward,success_rate,collision_rate,timeout_rate,"
          "approx_kl,clip_fraction,explained_variance,entropy,learning_rate,epochs,start_radius,"
@@ -519,8 +521,25 @@ void WriteCurve(const std::string& path, const std::vector<CurveRow>& curve) {
                       r.clip_fraction, r.explained_variance, r.entropy, r.learning_rate, r.epochs,
                       r.start_radius, r.wall_time_s);
   }
-  io::WriteFileAtomically(path, out.str());
+  return out.str();
 }
+
+// Writes to disk on a thread of its own while training goes on (a checkpoint's fsyncs took
+// ~1.5 % of a run). One write is in flight at most: the next, or Finish(), waits for it and
+// rethrows its error; the destructor waits too.
+class BackgroundWriter {
+ public:
+  void Submit(std::function<void()> write) {
+    Finish();
+    pending_ = std::async(std::launch::async, std::move(write));
+  }
+  void Finish() {
+    if (pending_.valid()) pending_.get();
+  }
+
+ private:
+  std::future<void> pending_;
+};
 
 // The files of a checkpoint directory (see SaveCheckpoint).
 const char* const kCheckpointFiles[] = {"model.pt", "optimizer.pt", "critic_optimizer.pt", "state.json"};
@@ -1433,11 +1452,14 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
   }
 
   const std::string policy_path = request.out_dir + "/policy.pt";
+  const std::string curve_path = request.out_dir + "/learning_curve.csv";
   TrainOutcome outcome;
+  BackgroundWriter writer;  // the bytes are taken here, written while the next iteration runs
   while (t.st.env_steps < request.env_steps) {
     Rollout r;
     PpoStats update;
     if (!t.Iterate(request.env_steps, &update, &r)) {
+      writer.Finish();  // the last checkpoint, if any, is whole on disk
       // Name a checkpoint only if one exists (from this run or the one it resumed).
       const fs::path manifest = fs::path(request.out_dir) / "checkpoint.json";
       std::cerr << "error: " << request.out_dir << ": training: diverged at iteration "
@@ -1462,17 +1484,30 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
     }
     if (request.progress && st.iteration % 25 == 0) PrintTimeShares(t.phase_times);
     const bool last = st.env_steps >= request.env_steps;
-    if (last || st.iteration % config.checkpoint_every == 0) {
-      Checkpoints(request.out_dir).Save(st.iteration, t.Files());
-      SavePolicy(t.net, policy_path);
-      WriteCurve(request.out_dir + "/learning_curve.csv", st.curve);
-    }
-    if (config.snapshot_every > 0 && st.iteration % config.snapshot_every == 0) {
-      const fs::path dir = fs::path(request.out_dir) / "snapshots";
-      fs::create_directories(dir);
-      SavePolicy(t.net, (dir / ("policy_" + std::to_string(st.env_steps) + ".pt")).string());
+    const bool checkpoint = last || st.iteration % config.checkpoint_every == 0;
+    const bool snapshot = config.snapshot_every > 0 && st.iteration % config.snapshot_every == 0;
+    if (checkpoint || snapshot) {
+      io::NamedFiles files = checkpoint ? t.Files() : io::NamedFiles{};
+      std::string curve = checkpoint ? CurveCsv(st.curve) : std::string();
+      std::string policy = SerializePolicy(t.net);
+      const std::string snapshot_path =
+          snapshot ? (fs::path(request.out_dir) / "snapshots" / ("policy_" + std::to_string(st.env_steps) + ".pt")).string()
+                   : std::string();
+      writer.Submit([&request, &policy_path, &curve_path, iteration = st.iteration, checkpoint, snapshot_path,
+                     files = std::move(files), curve = std::move(curve), policy = std::move(policy)] {
+        if (checkpoint) {
+          Checkpoints(request.out_dir).Save(iteration, files);
+          io::WriteFileAtomically(policy_path, policy);
+          io::WriteFileAtomically(curve_path, curve);
+        }
+        if (!snapshot_path.empty()) {
+          fs::create_directories(fs::path(snapshot_path).parent_path());
+          io::WriteFileAtomically(snapshot_path, policy);
+        }
+      });
     }
   }
+  writer.Finish();
   if (request.progress) PrintTimeShares(t.phase_times);
   outcome.env_steps = t.st.env_steps;
   outcome.agent_steps = t.st.agent_steps;
