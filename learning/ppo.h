@@ -50,6 +50,8 @@ struct Rollout {
   std::int64_t missions = 0, successes = 0, collisions = 0, timeouts = 0;
   std::int64_t env_steps = 0;
   std::size_t size() const { return logp.size(); }
+  /// Empty again, the buffers' capacity kept.
+  void Clear();
 };
 
 /// Appends `part`, collected on its own (its sample indices start at 0), to `into`: samples,

@@ -233,6 +233,15 @@ void Reevaluate(PolicyNet& net, int shards, Rollout* r) {
 
 }  // namespace
 
+void Rollout::Clear() {
+  obs.Clear();
+  for (std::vector<float>* v : {&actions, &logp, &value, &reward, &bootstrap, &advantage, &returns}) v->clear();
+  done.clear();
+  next.clear();
+  episode_reward.clear();
+  missions = successes = collisions = timeouts = env_steps = 0;
+}
+
 void AppendRollout(const Rollout& part, Rollout* into) {
   const int base = static_cast<int>(into->size());
   core::Observation& obs = into->obs;
@@ -366,21 +375,35 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& 
   // Each shard's gradients live until that shard's next minibatch, which frees them on the
   // thread that made them (freed on the caller, they cost it ~1 us each in cache misses).
   std::vector<std::vector<torch::Tensor>> grads;
-  // The samples' actions, old log-probabilities, advantages, returns and old values in this
-  // epoch's order: each minibatch is a contiguous slice of them.
+  // The samples' actions, old log-probabilities, advantages (normalised per minibatch), returns
+  // and old values in this epoch's order: each minibatch is a contiguous slice of them. They
+  // are gathered for the whole epoch at once, its minibatches shared out over the shard threads
+  // (each normalisation is a few LibTorch operations, ~20 us; serial, the other core waited).
   std::vector<float> u(3 * n), lp(n), adv(n), ret(n), v_old(n);
+  const int minibatches = (n + s.minibatch - 1) / s.minibatch;
+  const int gatherers = std::max(1, std::min(s.shards, minibatches));
   for (int epoch = 0; epoch < s.epochs && !stats.diverged && !stats.stopped_early; ++epoch) {
     ++stats.epochs_run;
     rng->Shuffle(order.begin(), order.end());
     auto t = Clock::now();
-    for (int k = 0; k < n; ++k) {
-      const int row = order[k];
-      std::copy_n(&r.actions[3 * row], 3, &u[3 * k]);
-      lp[k] = r.logp[row];
-      adv[k] = r.advantage[row];
-      ret[k] = r.returns[row];
-      v_old[k] = r.value[row];
-    }
+    RunShards(gatherers, [&](int k) {
+      for (int j = k; j < minibatches; j += gatherers) {
+        const int lo = j * s.minibatch, hi = std::min(n, lo + s.minibatch);
+        for (int i = lo; i < hi; ++i) {
+          const int row = order[i];
+          std::copy_n(&r.actions[3 * row], 3, &u[3 * i]);
+          lp[i] = r.logp[row];
+          adv[i] = r.advantage[row];
+          ret[i] = r.returns[row];
+          v_old[i] = r.value[row];
+        }
+        if (hi - lo > 1) {
+          torch::Tensor a = torch::from_blob(adv.data() + lo, {hi - lo});
+          const torch::Tensor normalised = ((a - a.mean()) / (a.std() + 1e-8)).contiguous();
+          std::copy_n(normalised.data_ptr<float>(), hi - lo, adv.data() + lo);
+        }
+      }
+    });
     times->forward += Seconds(t, &t);
     double epoch_kl = 0.0;
     int epoch_steps = 0;
@@ -388,8 +411,7 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& 
       t = Clock::now();
       const int hi = std::min(n, lo + s.minibatch);
       const auto m = static_cast<std::int64_t>(hi - lo);
-      torch::Tensor adv_t = torch::from_blob(adv.data() + lo, {m});
-      if (m > 1) adv_t = (adv_t - adv_t.mean()) / (adv_t.std() + 1e-8);
+      const torch::Tensor adv_t = torch::from_blob(adv.data() + lo, {m});
       // Each shard's loss is its share of the minibatch mean, so the summed gradients are the
       // minibatch's; the entropy term (parameters only) is counted once, in shard 0.
       const ShardPlan plan(m, s.shards);
@@ -1123,7 +1145,9 @@ struct LocalTrainer::Impl {
       } else {
         std::vector<core::Rng> noise;
         for (int p = 0; p < parts.count(); ++p) noise.emplace_back(rng.NextU64());
-        std::vector<Rollout> part(parts.count());
+        std::vector<Rollout>& part = rollout_parts;
+        part.resize(parts.count());
+        for (Rollout& p : part) p.Clear();
         std::vector<PhaseTimes> part_times(parts.count());
         const Clock::time_point start = Clock::now();
         RunShards(parts.count(), [&](int p) {
@@ -1137,7 +1161,9 @@ struct LocalTrainer::Impl {
         const double scale = busy > 0.0 ? wall / busy : 0.0;
         for (int p = 0; p < parts.count(); ++p) {
           if (r->size() == 0 && r->episode_reward.empty()) {
-            *r = std::move(part[p]);  // the same as appending it to an empty rollout, without the copy
+            // The same as appending it to an empty rollout, without the copy; the part keeps
+            // r's buffers for the next rollout.
+            std::swap(*r, part[p]);
           } else {
             AppendRollout(part[p], r);
           }
@@ -1255,6 +1281,7 @@ struct LocalTrainer::Impl {
   core::Rng rng;
   TrainerState st;
   DemoSet data;            // demonstrations and DAgger labels so far (kept for DaggerStep)
+  std::vector<Rollout> rollout_parts;  // flown side by side; kept so their buffers are reused
   PhaseTimes phase_times;  // of this process's PPO iterations
   Clock::time_point t0;    // the curve's wall time includes the warm start
   double wall_before = 0.0;
@@ -1455,8 +1482,9 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
   const std::string curve_path = request.out_dir + "/learning_curve.csv";
   TrainOutcome outcome;
   BackgroundWriter writer;  // the bytes are taken here, written while the next iteration runs
+  Rollout r;  // cleared each iteration, its buffers reused
   while (t.st.env_steps < request.env_steps) {
-    Rollout r;
+    r.Clear();
     PpoStats update;
     if (!t.Iterate(request.env_steps, &update, &r)) {
       writer.Finish();  // the last checkpoint, if any, is whole on disk
