@@ -311,7 +311,7 @@ void SumShardGradients(const torch::Tensor& param, const std::vector<std::vector
 // Adam's step for parameter p (whose gradient is first multiplied by clip), LibTorch's
 // operations in the order Adam::step runs them, or the fused pass where it gives their bits.
 void AdamParameterStep(torch::Tensor p, torch::optim::AdamParamState* st, const torch::optim::AdamOptions& options,
-                       const torch::Tensor& clip, float clip_value) {
+                       float clip) {
   torch::Tensor& grad = p.mutable_grad();
   torch::Tensor& m = st->exp_avg();
   torch::Tensor& v = st->exp_avg_sq();
@@ -326,12 +326,12 @@ void AdamParameterStep(torch::Tensor p, torch::optim::AdamParamState* st, const 
     const AdamScalars c{float(beta1), float(1 - beta1), float(beta2), float(1 - beta2),
                         float(std::sqrt(bias_correction2)), float(eps), float(-lr / bias_correction1)};
     FusedAdam(p.data_ptr<float>(), grad.data_ptr<float>(), m.data_ptr<float>(), v.data_ptr<float>(), p.numel(),
-              clip_value, c);
+              clip, c);
     // Written in place as the kernels would: autograd's check of saved tensors sees it.
     for (const torch::Tensor* t : {&p, &grad, &m, &v}) torch::autograd::impl::bump_version(*t);
     return;
   }
-  grad.mul_(clip);
+  grad.mul_(clip);  // a float scalar: the float product mul_ by clip_grad_norm_'s 0-dim tensor makes
   m.mul_(beta1).add_(grad, 1 - beta1);
   v.mul_(beta2).addcmul_(grad, grad, 1 - beta2);
   const torch::Tensor denom = (v.sqrt() / std::sqrt(bias_correction2)).add_(eps);
@@ -339,6 +339,13 @@ void AdamParameterStep(torch::Tensor p, torch::optim::AdamParamState* st, const 
 }
 
 }  // namespace
+
+float ClipCoefficient(float total_norm, double max_norm) {
+  // `max_norm / t` is empty_like(t).fill_(max_norm).div_(t) (TensorOperators.h); `t + 1e-6` and
+  // clamp's bound take the float of their scalar; clamp keeps a NaN.
+  const float clip = static_cast<float>(max_norm) / (total_norm + static_cast<float>(1e-6));
+  return std::isnan(clip) ? clip : std::min(clip, 1.0f);
+}
 
 double StepOptimiser(torch::optim::Adam& opt, const std::vector<torch::Tensor>& params,
                      const std::vector<std::vector<torch::Tensor>>& per_shard, double max_norm, int threads) {
@@ -380,26 +387,28 @@ double StepOptimiser(torch::optim::Adam& opt, const std::vector<torch::Tensor>& 
     SumShardGradients(params[i], per_shard, i);
     if (params[i].grad().defined()) norms[i] = params[i].grad().norm(2.0);
   });
-  // clip_grad_norm_'s total norm and coefficient, over the parameters with a gradient.
-  std::vector<torch::Tensor> with_grad;
+  // clip_grad_norm_'s total norm, the norm of its stacked norms over the parameters with a
+  // gradient: copied into a tensor like stack's (~1 us against ~8 for stack's 13 views).
+  std::vector<float> with_grad;
   for (const torch::Tensor& norm : norms) {
-    if (norm.defined()) with_grad.push_back(norm);
+    if (norm.defined()) with_grad.push_back(*norm.data_ptr<float>());
   }
   if (with_grad.empty()) return 0.0;
-  const torch::Tensor total = with_grad.size() == 1 ? with_grad[0] : torch::stack(with_grad).norm(2.0);
-  const torch::Tensor clip = torch::clamp(max_norm / (total + 1e-6), c10::nullopt, 1.0);
-  const float clip_value = clip.item<float>();  // the float mul_(clip) multiplies by
+  torch::Tensor stacked = torch::empty({static_cast<std::int64_t>(with_grad.size())}, torch::kFloat);
+  std::copy(with_grad.begin(), with_grad.end(), stacked.data_ptr<float>());
+  const float total = with_grad.size() == 1 ? with_grad[0] : *stacked.norm(2.0).data_ptr<float>();
+  const float clip = ClipCoefficient(total, max_norm);
   // Section 2: each parameter's clipped gradient and Adam step.
   ForEachSplit(n, threads, cost, [&](int i) {
     if (!params[i].grad().defined()) return;
     if (library_step) {
       params[i].grad().mul_(clip);
     } else {
-      AdamParameterStep(params[i], states[i], options, clip, clip_value);
+      AdamParameterStep(params[i], states[i], options, clip);
     }
   });
   if (library_step) opt.step();
-  return total.item<double>();
+  return total;
 }
 
 }  // namespace vp::learning

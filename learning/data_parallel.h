@@ -43,6 +43,10 @@ void RunShards(int shards, const std::function<void(int k)>& fn);
 /// use), without touching any parameter's .grad: safe to call from several threads at once.
 std::vector<torch::Tensor> Gradients(const torch::Tensor& loss, const std::vector<torch::Tensor>& params);
 
+/// clip_grad_norm_'s coefficient, clamp(max_norm / (total_norm + 1e-6), max = 1), in the float
+/// operations LibTorch runs for it on a 0-dim float tensor (ppo_test.cc compares them).
+float ClipCoefficient(float total_norm, double max_norm);
+
 /// One optimiser step from the shards' gradients, with the bits of the library's way
 /// (tests/learning/ppo_test.cc compares them):
 ///   opt.zero_grad(); each .grad = the sum over shards in shard order (a parameter no shard has a

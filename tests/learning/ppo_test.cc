@@ -13,6 +13,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <thread>
 
@@ -372,6 +373,24 @@ void ExpectLibraryBits(const StepCase& t) {
       EXPECT_EQ(sr->step(), ss->step()) << "parameter " << i;
       EXPECT_TRUE(SameBytes(sr->exp_avg(), ss->exp_avg())) << "step " << step << " exp_avg " << i;
       EXPECT_TRUE(SameBytes(sr->exp_avg_sq(), ss->exp_avg_sq())) << "step " << step << " exp_avg_sq " << i;
+    }
+  }
+}
+
+// Random norms over many magnitudes, and the edges: each coefficient as the library's ops
+// give it on a 0-dim float tensor.
+TEST(ParameterStepsTest, TheClipCoefficientIsTheLibrarys) {
+  core::Rng rng(17);
+  std::vector<float> totals = {0.0f, 1e-7f, 0.5f, 0.4999999f, 0.5000001f, 1e30f,
+                               std::numeric_limits<float>::infinity(), std::numeric_limits<float>::quiet_NaN()};
+  for (int i = 0; i < 20000; ++i) totals.push_back(static_cast<float>(std::exp(rng.Uniform() * 30.0 - 15.0)));
+  for (const double max_norm : {0.5, 0.1, 1.0, 10.0 / 3.0}) {
+    for (const float total : totals) {
+      const torch::Tensor t = torch::full({}, total, torch::kFloat);
+      const float library = torch::clamp(max_norm / (t + 1e-6), c10::nullopt, 1.0).item<float>();
+      const float ours = ClipCoefficient(total, max_norm);
+      ASSERT_EQ(std::memcmp(&library, &ours, sizeof(float)), 0)
+          << "total " << total << ", max_norm " << max_norm << ": " << library << " against " << ours;
     }
   }
 }
