@@ -1517,9 +1517,15 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
     if (checkpoint || snapshot) {
       io::NamedFiles files = checkpoint ? t.Files() : io::NamedFiles{};
       std::string curve = checkpoint ? CurveCsv(st.curve) : std::string();
-      std::string policy = SerializePolicy(t.net);
+      // policy.pt and a snapshot hold the checkpoint's model file, or the same bytes anew.
+      std::string policy;
+      for (const auto& [name, bytes] : files) {
+        if (name == kCheckpointFiles[0]) policy = bytes;
+      }
+      if (policy.empty()) policy = SerializePolicy(t.net);
       const std::string snapshot_path =
-          snapshot ? (fs::path(request.out_dir) / "snapshots" / ("policy_" + std::to_string(st.env_steps) + ".pt")).string()
+          snapshot ? (fs::path(request.out_dir) / "snapshots" / ("policy_" + std::to_string(st.env_steps) + ".pt"))
+                         .string()
                    : std::string();
       writer.Submit([&request, &policy_path, &curve_path, iteration = st.iteration, checkpoint, snapshot_path,
                      files = std::move(files), curve = std::move(curve), policy = std::move(policy)] {
