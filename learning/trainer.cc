@@ -23,16 +23,19 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <future>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <optional>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 #include <tuple>
 #include <unistd.h>
 
@@ -364,6 +367,7 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& 
                    const Rollout& r, const PpoSettings& s, core::Rng* rng, PhaseTimes* times) {
   PhaseTimes unused;
   if (!times) times = &unused;
+  if (s.minibatch < 1) throw std::invalid_argument("PpoUpdate: minibatch must be >= 1");
   PpoStats stats;
   const int n = static_cast<int>(r.size());
   std::vector<int> order(n);
@@ -557,6 +561,10 @@ class BackgroundWriter {
   }
   void Finish() {
     if (pending_.valid()) pending_.get();
+  }
+  // Rethrows the error of a write that has ended, without waiting for one that has not.
+  void RethrowIfFailed() {
+    if (pending_.valid() && pending_.wait_for(std::chrono::seconds(0)) == std::future_status::ready) pending_.get();
   }
 
  private:
@@ -890,7 +898,10 @@ TrainConfig LoadTrainConfig(const std::string& path) {
   r.Read("clip", &c.clip, Bound::kPositive);
   r.Read("entropy_coef", &c.entropy_coef, Bound::kNonNegative);
   r.Read("value_coef", &c.value_coef, Bound::kNonNegative);
-  r.Read("max_grad_norm", &c.max_grad_norm, Bound::kPositive);
+  r.Read(
+      "max_grad_norm", &c.max_grad_norm,
+      [](double v) { return v > 0.0 && v <= std::numeric_limits<float>::max(); },
+      "must be > 0 and a float's range (clip_grad_norm_ takes it as a float)");
   r.Read("reward_scale", &c.reward_scale, Bound::kPositive);
   r.Read("normalize_returns", &c.normalize_returns);
   r.Read("reward_clip", &c.reward_clip, Bound::kPositive);
@@ -1160,7 +1171,7 @@ struct LocalTrainer::Impl {
         for (const PhaseTimes& t : part_times) busy += t.simulate + t.observe + t.infer;
         const double scale = busy > 0.0 ? wall / busy : 0.0;
         for (int p = 0; p < parts.count(); ++p) {
-          if (r->size() == 0 && r->episode_reward.empty()) {
+          if (r->size() == 0 && r->episode_reward.empty() && r->missions == 0 && r->env_steps == 0) {
             // The same as appending it to an empty rollout, without the copy; the part keeps
             // r's buffers for the next rollout.
             std::swap(*r, part[p]);
@@ -1484,10 +1495,18 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
   BackgroundWriter writer;  // the bytes are taken here, written while the next iteration runs
   Rollout r;  // cleared each iteration, its buffers reused
   while (t.st.env_steps < request.env_steps) {
+    writer.RethrowIfFailed();  // a failed write stops the run at once
     r.Clear();
     PpoStats update;
     if (!t.Iterate(request.env_steps, &update, &r)) {
-      writer.Finish();  // the last checkpoint, if any, is whole on disk
+      // The last checkpoint, if any, whole on disk before it is named; a failed write is
+      // reported after the divergence.
+      std::exception_ptr write_error;
+      try {
+        writer.Finish();
+      } catch (...) {
+        write_error = std::current_exception();
+      }
       // Name a checkpoint only if one exists (from this run or the one it resumed).
       const fs::path manifest = fs::path(request.out_dir) / "checkpoint.json";
       std::cerr << "error: " << request.out_dir << ": training: diverged at iteration "
@@ -1495,6 +1514,7 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
                 << (fs::exists(manifest) ? "the last good checkpoint, " + manifest.string() + ", is kept"
                                          : std::string("no checkpoint was written yet"))
                 << "\n";
+      if (write_error) std::rethrow_exception(write_error);
       outcome.diverged = true;
       break;
     }

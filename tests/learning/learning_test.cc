@@ -833,7 +833,8 @@ TEST(TrainConfigTest, BadValuesAreRefusedWithFieldAndValue) {
            {"nces_min: -1\nnces_max: 16\n", "nces_min: value -1 must be in [0, nces_max 16]"},
            {"entropy_final_fraction: 2\n", "entropy_final_fraction: value 2"},
            {"schedule_steps: -5\n", "schedule_steps: value '-5' must be >= 0"},
-           {"nno_presence: true\n", "nno_presence: value true needs algo nno"}}) {
+           {"nno_presence: true\n", "nno_presence: value true needs algo nno"},
+           {"max_grad_norm: 1e39\n", "max_grad_norm: value '1e39' must be > 0 and a float's range"}}) {
     std::ofstream(path) << text;
     try {
       LoadTrainConfig(path.string());
