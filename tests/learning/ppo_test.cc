@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <numeric>
 #include <stdexcept>
 #include <thread>
 
@@ -279,6 +280,32 @@ TEST(PpoUpdateTest, AMinibatchOfFewerRowsThanShardsStillTakesTheWholeMinibatchsS
   for (std::size_t i = 0; i < whole.size(); ++i) {
     EXPECT_TRUE(torch::allclose(whole[i], split[i], /*rtol=*/1e-4, /*atol=*/1e-5)) << "parameter " << i;
   }
+}
+
+// A non-finite return in the second shard of the second minibatch: that shard's loss gives no
+// gradients, and the update must say it diverged (the shard's gradients of the first
+// minibatch must not stand in for them).
+TEST(PpoUpdateTest, ANonFiniteLossInOneShardOfALaterMinibatchIsDivergence) {
+  torch::manual_seed(5);
+  NetConfig c;
+  c.hidden1 = c.hidden2 = 32;
+  PolicyNet net(c);
+  Rollout r = RandomRollout(net, 96, 11);
+  std::vector<int> order(96);
+  std::iota(order.begin(), order.end(), 0);
+  core::Rng shuffle(6);  // PpoUpdate's first draw: the first epoch's order
+  shuffle.Shuffle(order.begin(), order.end());
+  r.returns[order[32 + 20]] = std::numeric_limits<float>::quiet_NaN();  // minibatch 2, row 20 of 32
+  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(1e-2));
+  torch::optim::Adam critic_opt(net->critic_parameters(), torch::optim::AdamOptions(1e-2));
+  PpoSettings s;
+  s.epochs = 1;
+  s.minibatch = 32;
+  s.shards = 2;
+  core::Rng rng(6);
+  const PpoStats stats = PpoUpdate(net, opt, critic_opt, r, s, &rng);
+  EXPECT_TRUE(stats.diverged);
+  EXPECT_EQ(stats.minibatches, 1);  // the first minibatch's step only
 }
 
 TEST(PpoUpdateTest, ASplitUpdateGivesTheSameBytesEveryRun) {
