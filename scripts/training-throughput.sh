@@ -10,6 +10,10 @@
 # One line per run: round, binary, algorithm, threads, agent steps/s, then the trainer's time
 # shares; the median per (binary, algorithm, threads) at the end. Run from the repository root
 # on an otherwise idle machine.
+#
+# The machine's own speed moves between measurements (up to 13 % here), so each round also
+# times OpenBLAS's sgemm at NNO's update shapes on two threads (learning_bench, if built; BENCH
+# names another copy): figures from different sessions compare at a similar sgemm rate.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 binaries=("$@")
@@ -29,7 +33,14 @@ for k in dream nno; do
 done
 
 results="$work/results.txt"
+bench=${BENCH:-build/tests/bench/learning_bench}
+sgemm="$work/sgemm.txt"
 for round in $(seq 1 "$rounds"); do
+  if [ -x "$bench" ]; then
+    g=$("$bench" --benchmark_filter='SgemmAtUpdateShapes/encoder:1/minibatch:512/shards:2/' 2>/dev/null |
+      sed -n 's/.*GFLOPs=\([0-9.]*\).*/\1/p' | head -1)
+    echo "$round sgemm at NNO's update shapes, 2 threads: $g GFLOP/s" | tee -a "$sgemm"
+  fi
   for b in "${binaries[@]}"; do
     for k in dream nno; do
       for t in 2 1; do
@@ -46,3 +57,7 @@ echo "median agent steps/s (binary, algorithm, threads):"
 awk '{print $2, $3, $4, $5}' "$results" | sort -k1,1 -k2,2 -k3,3n -k4,4n |
   awk '{key = $1 " " $2 " " $3; v[key] = v[key] " " $4; n[key]++}
        END {for (k in v) {split(substr(v[k], 2), a, " "); m = a[int((n[k] + 1) / 2)]; print k, m}}' | sort
+if [ -s "$sgemm" ]; then
+  echo "median sgemm GFLOP/s (NNO's update shapes, 2 threads): $(awk '{print $(NF - 1)}' "$sgemm" | sort -n |
+    awk '{v[NR] = $1} END {print v[int((NR + 1) / 2)]}')"
+fi
