@@ -388,15 +388,13 @@ double StepOptimiser(torch::optim::Adam& opt, const std::vector<torch::Tensor>& 
     if (params[i].grad().defined()) norms[i] = params[i].grad().norm(2.0);
   });
   // clip_grad_norm_'s total norm, the norm of its stacked norms over the parameters with a
-  // gradient: copied into a tensor like stack's (~1 us against ~8 for stack's 13 views).
+  // gradient: copied into one tensor, as stack makes it (~1 us against ~8 for stack's 13 views).
   std::vector<float> with_grad;
   for (const torch::Tensor& norm : norms) {
     if (norm.defined()) with_grad.push_back(*norm.data_ptr<float>());
   }
   if (with_grad.empty()) return 0.0;
-  torch::Tensor stacked = torch::empty({static_cast<std::int64_t>(with_grad.size())}, torch::kFloat);
-  std::copy(with_grad.begin(), with_grad.end(), stacked.data_ptr<float>());
-  const float total = with_grad.size() == 1 ? with_grad[0] : *stacked.norm(2.0).data_ptr<float>();
+  const float total = with_grad.size() == 1 ? with_grad[0] : *torch::tensor(with_grad).norm(2.0).data_ptr<float>();
   const float clip = ClipCoefficient(total, max_norm);
   // Section 2: each parameter's clipped gradient and Adam step.
   ForEachSplit(n, threads, cost, [&](int i) {

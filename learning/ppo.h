@@ -50,13 +50,16 @@ struct Rollout {
   std::int64_t missions = 0, successes = 0, collisions = 0, timeouts = 0;
   std::int64_t env_steps = 0;
   std::size_t size() const { return logp.size(); }
+  /// No samples, episodes or counts.
+  bool empty() const { return size() == 0 && episode_reward.empty() && missions == 0 && env_steps == 0; }
   /// Empty again, the buffers' capacity kept.
   void Clear();
 };
 
 /// Appends `part`, collected on its own (its sample indices start at 0), to `into`: samples,
-/// observations and episode counts, with `next` moved by the samples already in `into`.
-void AppendRollout(const Rollout& part, Rollout* into);
+/// observations and episode counts, with `next` moved by the samples already in `into`. An
+/// empty `into` takes `part`'s buffers instead of a copy (and leaves `part` its own).
+void AppendRollout(Rollout&& part, Rollout* into);
 
 /// Running mean and variance of a scalar stream (Chan et al.'s parallel merge), for scaling
 /// rewards by the spread of the discounted return (SB3's VecNormalize, CleanRL's

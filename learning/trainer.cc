@@ -245,7 +245,11 @@ void Rollout::Clear() {
   missions = successes = collisions = timeouts = env_steps = 0;
 }
 
-void AppendRollout(const Rollout& part, Rollout* into) {
+void AppendRollout(Rollout&& part, Rollout* into) {
+  if (into->empty()) {
+    std::swap(*into, part);
+    return;
+  }
   const int base = static_cast<int>(into->size());
   core::Observation& obs = into->obs;
   if (obs.entity_offset.empty()) obs.Clear();
@@ -1171,13 +1175,7 @@ struct LocalTrainer::Impl {
         for (const PhaseTimes& t : part_times) busy += t.simulate + t.observe + t.infer;
         const double scale = busy > 0.0 ? wall / busy : 0.0;
         for (int p = 0; p < parts.count(); ++p) {
-          if (r->size() == 0 && r->episode_reward.empty() && r->missions == 0 && r->env_steps == 0) {
-            // The same as appending it to an empty rollout, without the copy; the part keeps
-            // r's buffers for the next rollout.
-            std::swap(*r, part[p]);
-          } else {
-            AppendRollout(part[p], r);
-          }
+          AppendRollout(std::move(part[p]), r);  // the first swaps buffers with r, reused next time
           phase_times.simulate += scale * part_times[p].simulate;
           phase_times.observe += scale * part_times[p].observe;
           phase_times.infer += scale * part_times[p].infer;
