@@ -8,8 +8,8 @@
 #include "apps/bench/suite.h"
 #include "apps/command.h"
 #include "apps/controller_factory.h"
-#include "core/base/atomic_file.h"
-#include "core/base/config_reader.h"
+#include "base/atomic_file.h"
+#include "base/config_reader.h"
 
 #include <iostream>
 #include <memory>

@@ -3,8 +3,8 @@
 #include <optional>
 
 #include "planners/controller_factory.h"
-#include "planners/safety/safety_layer.h"
-#include "planners/safety/safety_spec.h"
+#include "safety/safety_layer.h"
+#include "safety/safety_spec.h"
 #ifdef VP_WITH_LEARNING
 #include "learning/learned_controller.h"
 #endif

@@ -21,7 +21,7 @@ std::unique_ptr<core::Controller> MakeController(const std::string& name, const 
 
 /// The safety decorator's command-line setting.
 struct SafetyOptions {
-  /// "none" or a spec of planners/safety/safety_spec.h: "ipopt[,key=value...]",
+  /// "none" or a spec of safety/safety_spec.h: "ipopt[,key=value...]",
   /// "cbf[,key=value...]" or a YAML file.
   std::string layer = "none";
 };

@@ -4,8 +4,8 @@
 #include "apps/command.h"
 #include "apps/controller_factory.h"
 #include "core/demonstrations.h"
-#include "core/base/atomic_file.h"
-#include "core/base/config_reader.h"
+#include "base/atomic_file.h"
+#include "base/config_reader.h"
 #include "core/metrics.h"
 
 #include <filesystem>

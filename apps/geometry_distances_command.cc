@@ -1,9 +1,9 @@
 // `vertiport geometry-distances`: signed distance from stdin points to the structure.
 
 #include "apps/command.h"
-#include "core/base/config_reader.h"
-#include "core/base/format.h"
-#include "core/base/point_line.h"
+#include "base/config_reader.h"
+#include "base/format.h"
+#include "base/point_line.h"
 #include "geometry/vertiport_structure.h"
 
 #include <cmath>

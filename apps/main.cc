@@ -1,8 +1,8 @@
 // The `vertiport` binary: one entry point, one subcommand per task (SPEC section 7).
 
 #include "apps/command.h"
-#include "core/base/config_reader.h"
-#include "core/base/format.h"
+#include "base/config_reader.h"
+#include "base/format.h"
 
 #include <algorithm>
 #include <cerrno>

@@ -3,8 +3,8 @@
 // per-planner table.
 
 #include "apps/command.h"
-#include "core/base/atomic_file.h"
-#include "core/base/config_reader.h"
+#include "base/atomic_file.h"
+#include "base/config_reader.h"
 #include "planners/ompl_benchmark.h"
 
 #include <filesystem>

@@ -2,9 +2,9 @@
 // summary.json of several `vertiport run` directories, with the paper's rows for reference.
 
 #include "apps/command.h"
-#include "core/base/atomic_file.h"
-#include "core/base/config_reader.h"
-#include "core/base/format.h"
+#include "base/atomic_file.h"
+#include "base/config_reader.h"
+#include "base/format.h"
 
 #include <nlohmann/json.hpp>
 

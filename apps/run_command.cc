@@ -3,15 +3,15 @@
 
 #include "apps/command.h"
 #include "apps/controller_factory.h"
-#include "core/base/atomic_file.h"
-#include "core/base/config_reader.h"
-#include "core/base/format.h"
+#include "base/atomic_file.h"
+#include "base/config_reader.h"
+#include "base/format.h"
 #include "core/metrics.h"
 #include "core/runner.h"
 #include "core/trajectory_recorder.h"
 #include "planners/ompl_config.h"
-#include "planners/safety/safety_layer.h"
-#include "planners/safety/safety_spec.h"
+#include "safety/safety_layer.h"
+#include "safety/safety_spec.h"
 
 #include <nlohmann/json.hpp>
 #include <unistd.h>

@@ -8,7 +8,7 @@
 #include "apps/controller_factory.h"
 #include "apps/federated/federation.h"
 #include "apps/ranks/ranks.h"
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 #include "learning/trainer.h"
 
 #include <unistd.h>

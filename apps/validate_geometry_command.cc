@@ -1,7 +1,7 @@
 // `vertiport validate-geometry`: closed form and FCL against CGAL exact ground truth.
 
 #include "apps/command.h"
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 #include "geometry/validation.h"
 
 #include <iostream>

@@ -9,8 +9,8 @@
 // reached; the ones left out are named on stdout and in the page.
 
 #include "apps/command.h"
-#include "core/base/atomic_file.h"
-#include "core/base/config_reader.h"
+#include "base/atomic_file.h"
+#include "base/config_reader.h"
 
 #include <nlohmann/json.hpp>
 

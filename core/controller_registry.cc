@@ -1,6 +1,6 @@
 #include "core/controller_registry.h"
 
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 
 namespace vp::core {
 

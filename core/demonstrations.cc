@@ -1,7 +1,7 @@
 #include "core/demonstrations.h"
 
-#include "core/base/atomic_file.h"
-#include "core/base/config_reader.h"
+#include "base/atomic_file.h"
+#include "base/config_reader.h"
 
 #include <cmath>
 #include <cstring>

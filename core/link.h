@@ -27,7 +27,7 @@
 /// - An ideal link (all fields 0) stores and draws nothing; everything is bit-identical to
 ///   flying without it.
 
-#include "core/base/rng.h"
+#include "base/rng.h"
 #include "core/scenario.h"
 
 #include <cstdint>

@@ -1,6 +1,6 @@
 #include "core/metrics.h"
 
-#include "core/base/format.h"
+#include "base/format.h"
 
 #include <nlohmann/json.hpp>
 

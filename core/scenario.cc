@@ -1,6 +1,6 @@
 #include "core/scenario.h"
 
-#include "core/base/param_table.h"
+#include "base/param_table.h"
 
 #include <nlohmann/json.hpp>
 

@@ -1,6 +1,6 @@
 #include "core/simulator.h"
 
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 #include "core/world_view.h"
 
 #include <algorithm>

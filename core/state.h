@@ -2,7 +2,7 @@
 /// The mutable per-episode state built from a Model (MuJoCo's model/data split): positions,
 /// velocities, missions, outcomes, NCE waypoints and the environment's own RNG.
 
-#include "core/base/rng.h"
+#include "base/rng.h"
 #include "core/link.h"
 #include "core/scenario.h"
 

@@ -1,6 +1,6 @@
 #include "core/trajectory_recorder.h"
 
-#include "core/base/atomic_file.h"
+#include "base/atomic_file.h"
 
 #include <nlohmann/json.hpp>
 

@@ -1,7 +1,7 @@
 #include "geometry/occupancy.h"
 
-#include "core/base/atomic_file.h"
-#include "core/base/config_reader.h"
+#include "base/atomic_file.h"
+#include "base/config_reader.h"
 
 #include <octomap/OcTree.h>
 

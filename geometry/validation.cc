@@ -1,7 +1,7 @@
 #include "geometry/validation.h"
 
-#include "core/base/format.h"
-#include "core/base/rng.h"
+#include "base/format.h"
+#include "base/rng.h"
 #include "geometry/closed_form.h"
 #include "geometry/exact_reference.h"
 #include "geometry/fcl_backend.h"

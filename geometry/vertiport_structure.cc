@@ -1,6 +1,6 @@
 #include "geometry/vertiport_structure.h"
 
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 
 #include <cmath>
 #include <limits>

@@ -5,7 +5,7 @@
 
 #include "core/controller.h"
 #include "core/observation.h"
-#include "core/base/rng.h"
+#include "base/rng.h"
 #include "learning/policy_net.h"
 #include "learning/trainer.h"
 

@@ -1,7 +1,7 @@
 #include "learning/policy_file.h"
 
-#include "core/base/config_reader.h"
-#include "core/base/crc32.h"
+#include "base/config_reader.h"
+#include "base/crc32.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,8 +1,8 @@
 #include "learning/policy_net.h"
 
-#include "core/base/atomic_file.h"
-#include "core/base/config_reader.h"
-#include "core/base/format.h"
+#include "base/atomic_file.h"
+#include "base/config_reader.h"
+#include "base/format.h"
 #include "learning/policy_file.h"
 #include "learning/policy_inference.h"
 

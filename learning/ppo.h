@@ -1,7 +1,7 @@
 #pragma once
 /// The pieces of PPO-GAE that tests check by hand (internal to learning/; includes torch).
 
-#include "core/base/rng.h"
+#include "base/rng.h"
 #include "core/observation.h"
 #include "learning/policy_net.h"
 

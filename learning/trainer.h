@@ -3,7 +3,7 @@
 /// warm start from demonstrations. No torch in this header.
 
 #include "core/controller.h"
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 
 #include <cstdint>
 #include <functional>

@@ -1,9 +1,9 @@
 #include "planners/ompl_benchmark.h"
 
-#include "core/base/atomic_file.h"
-#include "core/base/config_reader.h"
-#include "core/base/format.h"
-#include "core/base/rng.h"
+#include "base/atomic_file.h"
+#include "base/config_reader.h"
+#include "base/format.h"
+#include "base/rng.h"
 #include "core/simulator.h"
 #include "planners/ompl_internal.h"
 

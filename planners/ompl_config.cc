@@ -1,6 +1,6 @@
 #include "planners/ompl_config.h"
 
-#include "core/base/param_table.h"
+#include "base/param_table.h"
 
 #include <nlohmann/json.hpp>
 

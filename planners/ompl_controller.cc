@@ -3,7 +3,7 @@
 #include "core/world_view.h"
 
 #include "core/metrics.h"
-#include "core/base/rng.h"
+#include "base/rng.h"
 
 #include <nlohmann/json.hpp>
 

@@ -1,7 +1,7 @@
 #include "planners/ompl_planner.h"
 
-#include "core/base/config_reader.h"
-#include "core/base/rng.h"
+#include "base/config_reader.h"
+#include "base/rng.h"
 #include "core/simulator.h"
 #include "planners/ompl_internal.h"
 

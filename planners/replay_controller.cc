@@ -1,6 +1,6 @@
 #include "planners/replay_controller.h"
 
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 
 #include <nlohmann/json.hpp>
 

@@ -1,6 +1,6 @@
 #include "python/env_core.h"
 
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 
 #include <algorithm>
 #include <cmath>

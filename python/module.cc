@@ -2,14 +2,14 @@
 // The Python package (python/vertiport/) builds ParallelEnv, VectorEnv, spaces and the
 // evaluation loop on top of the classes bound here.
 
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 #include "core/metrics.h"
 #include "core/runner.h"
 #include "core/simulator.h"
 #include "planners/controller_factory.h"
 #include "core/controller_registry.h"
-#include "planners/safety/safety_layer.h"
-#include "planners/safety/safety_spec.h"
+#include "safety/safety_layer.h"
+#include "safety/safety_spec.h"
 #include "python/env_core.h"
 #ifdef VP_WITH_LEARNING
 #include "learning/learned_controller.h"

@@ -1,9 +1,9 @@
 #include "apps/bench/bench.h"
 
 #include "apps/bench/paired_stats.h"
-#include "core/base/atomic_file.h"
-#include "core/base/format.h"
-#include "core/base/rng.h"
+#include "base/atomic_file.h"
+#include "base/format.h"
+#include "base/rng.h"
 #include "core/metrics.h"
 #include "geometry/vertiport_structure.h"
 

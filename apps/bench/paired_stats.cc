@@ -1,6 +1,6 @@
 #include "apps/bench/paired_stats.h"
 
-#include "core/base/rng.h"
+#include "base/rng.h"
 
 #include <algorithm>
 #include <cassert>

@@ -1,7 +1,7 @@
 #include "apps/bench/scenario_axes.h"
 
-#include "core/base/config_reader.h"
-#include "core/base/format.h"
+#include "base/config_reader.h"
+#include "base/format.h"
 
 #include <cmath>
 

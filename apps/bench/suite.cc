@@ -1,7 +1,7 @@
 #include "apps/bench/suite.h"
 
 #include "apps/bench/scenario_axes.h"
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 #include "geometry/vertiport_structure.h"
 
 #include <filesystem>

@@ -1,12 +1,12 @@
 #include "apps/federated/federation.h"
 
 #include "apps/ranks/ranks.h"
-#include "core/base/atomic_file.h"
-#include "core/base/config_reader.h"
-#include "core/base/crc32.h"
-#include "core/base/format.h"
-#include "core/base/manifested_directory.h"
-#include "core/base/rng.h"
+#include "base/atomic_file.h"
+#include "base/config_reader.h"
+#include "base/crc32.h"
+#include "base/format.h"
+#include "base/manifested_directory.h"
+#include "base/rng.h"
 #include "core/scenario.h"
 
 

@@ -4,7 +4,7 @@
 // the branch predictor nor the cache sees one constant point. Run from the repository root
 // (data/vertiport.yaml).
 
-#include "core/base/rng.h"
+#include "base/rng.h"
 #include "geometry/closed_form.h"
 #include "geometry/exact_reference.h"
 #include "geometry/fcl_backend.h"

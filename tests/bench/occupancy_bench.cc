@@ -1,7 +1,7 @@
 // StructureOccupancy: the planners' pre-check lookup and the cost of building the tree.
 // Run from the repository root (data/vertiport.yaml).
 
-#include "core/base/rng.h"
+#include "base/rng.h"
 #include "geometry/occupancy.h"
 #include "geometry/vertiport_structure.h"
 

@@ -9,8 +9,8 @@
 
 #include "core/simulator.h"
 #include "planners/reactive.h"
-#include "planners/safety/safety_layer.h"
-#include "planners/safety/safety_spec.h"
+#include "safety/safety_layer.h"
+#include "safety/safety_spec.h"
 
 #include <benchmark/benchmark.h>
 

@@ -4,7 +4,7 @@
 // Corrupted files are rejected naming the file and the byte offset.
 
 #include "core/demonstrations.h"
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 #include "core/runner.h"
 #include "planners/controller_factory.h"
 #include "tests/core/test_world.h"

@@ -1,6 +1,6 @@
 // Scenario files: defaults, and every kind of bad input rejected with file, field and value.
 
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 #include "core/scenario.h"
 #include "tests/temp_dir.h"
 

@@ -2,7 +2,7 @@
 // Shared by the fuzz targets: the input bytes as a file (the readers take paths), and the
 // one outcome allowed besides success, a ConfigError with a one-line message.
 
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 
 #include <unistd.h>
 

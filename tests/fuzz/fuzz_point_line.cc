@@ -1,5 +1,5 @@
 // The `geometry-distances` line parser and the structure query behind it.
-#include "core/base/point_line.h"
+#include "base/point_line.h"
 #include "geometry/vertiport_structure.h"
 #include "tests/fuzz/fuzz_file.h"
 

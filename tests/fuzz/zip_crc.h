@@ -2,7 +2,7 @@
 // Zip CRC repair for the policy fuzzer and its corpus generator: lets an edited or mutated
 // record pass the container's CRC-32 check so that the bytes reach the checks behind it.
 
-#include "core/base/crc32.h"
+#include "base/crc32.h"
 
 #include <cstdint>
 #include <string>

@@ -3,7 +3,7 @@
 
 #include "geometry/closed_form.h"
 
-#include "core/base/rng.h"
+#include "base/rng.h"
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>

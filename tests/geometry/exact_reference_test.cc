@@ -4,7 +4,7 @@
 
 #include "geometry/exact_reference.h"
 
-#include "core/base/rng.h"
+#include "base/rng.h"
 #include "geometry/closed_form.h"
 #include "geometry/validation.h"
 

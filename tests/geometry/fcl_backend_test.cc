@@ -3,7 +3,7 @@
 
 #include "geometry/fcl_backend.h"
 
-#include "core/base/rng.h"
+#include "base/rng.h"
 #include "geometry/closed_form.h"
 #include "geometry/vertiport_structure.h"
 

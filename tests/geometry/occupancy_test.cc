@@ -4,8 +4,8 @@
 
 #include "geometry/occupancy.h"
 
-#include "core/base/config_reader.h"
-#include "core/base/rng.h"
+#include "base/config_reader.h"
+#include "base/rng.h"
 #include "geometry/closed_form.h"
 #include "geometry/vertiport_structure.h"
 

@@ -3,7 +3,7 @@
 
 #include "geometry/vertiport_structure.h"
 
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 
 #include <gtest/gtest.h>
 

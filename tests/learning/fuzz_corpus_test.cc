@@ -3,7 +3,7 @@
 // a load or a one-line ConfigError that names the file and the field, so that the seeds keep
 // reaching the checks they were written for. No torch in this file (a torch TU costs ~40 s).
 
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 #include "learning/learned_controller.h"
 #include "learning/trainer.h"
 

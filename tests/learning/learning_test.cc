@@ -1,8 +1,8 @@
 // Networks, PPO pieces, policy files and training of learning/ (one TU: torch is slow to compile).
 
 #include "core/demonstrations.h"
-#include "core/base/config_reader.h"
-#include "core/base/crc32.h"
+#include "base/config_reader.h"
+#include "base/crc32.h"
 #include "learning/behaviour_cloning.h"
 #include "learning/learned_controller.h"
 #include "learning/policy_file.h"

@@ -2,7 +2,7 @@
 // return-spread reward scaling, timeout bootstrapping, explained variance, and the minibatch
 // split over threads (data_parallel.h).
 
-#include "core/base/rng.h"
+#include "base/rng.h"
 #include "learning/cpu_allocator.h"
 #include "learning/data_parallel.h"
 #include "learning/policy_net.h"

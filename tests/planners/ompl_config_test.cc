@@ -3,7 +3,7 @@
 
 #include "planners/ompl_config.h"
 
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

@@ -2,7 +2,7 @@
 // clear errors, unreachable goals are counted failures that never hang, the same seed plans
 // the same trajectory, and a short run on the paper scenario flies without exceptions.
 
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 #include "core/metrics.h"
 #include "core/runner.h"
 #include "planners/controller_factory.h"

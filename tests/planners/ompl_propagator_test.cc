@@ -1,7 +1,7 @@
 // The OMPL state propagator is the simulator's own step: propagating through OMPL and stepping
 // core::Step give the same states, bit for bit, including at the acceleration and speed limits.
 
-#include "core/base/rng.h"
+#include "base/rng.h"
 #include "core/simulator.h"
 #include "planners/ompl_planner.h"
 #include "tests/core/test_world.h"

@@ -2,7 +2,7 @@
 // structure (the occupancy tree only pre-checks), with the simulator's threshold plus the
 // margin; dynamic obstacles are checked at the state's own time.
 
-#include "core/base/rng.h"
+#include "base/rng.h"
 #include "planners/ompl_planner.h"
 #include "tests/core/test_world.h"
 

@@ -1,7 +1,7 @@
 // replay:<file> flies exactly the commands of its file (hexadecimal floats are exact) and
 // rejects malformed files naming the file and the line.
 
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 #include "core/runner.h"
 #include "planners/controller_factory.h"
 #include "tests/temp_dir.h"

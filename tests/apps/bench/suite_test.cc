@@ -1,8 +1,8 @@
 #include "apps/bench/suite.h"
 
 #include "apps/bench/scenario_axes.h"
-#include "core/base/config_reader.h"
-#include "core/base/format.h"
+#include "base/config_reader.h"
+#include "base/format.h"
 #include "planners/controller_factory.h"
 
 #include <gtest/gtest.h>

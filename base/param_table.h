@@ -4,12 +4,12 @@
 /// write the member. One table then drives every consumer: a YAML reader, `key=value` option
 /// strings, validation of a struct built in code, the help text and the summary.json echo.
 /// Used by the scenario reader (core/scenario.cc), the OMPL options (planners/ompl_config.cc) and
-/// the safety layer's settings (planners/safety/safety_spec.cc).
+/// the safety layer's settings (safety/safety_spec.cc).
 ///
 /// Messages: validation and option strings throw ConfigError "<field>: value <v> <rule>"; the
 /// YAML reader goes through MapReader, "<file>: <field>: value '<yaml text>' <rule>".
 
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 
 #include <nlohmann/json.hpp>
 

@@ -1,4 +1,4 @@
-#include "planners/safety/ipopt_projection.h"
+#include "safety/ipopt_projection.h"
 
 #include <IpIpoptApplication.hpp>
 #include <IpTNLP.hpp>

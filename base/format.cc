@@ -1,4 +1,4 @@
-#include "core/base/format.h"
+#include "base/format.h"
 
 #include <cstdarg>
 #include <cstdio>

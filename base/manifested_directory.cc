@@ -1,9 +1,9 @@
-#include "core/base/manifested_directory.h"
+#include "base/manifested_directory.h"
 
-#include "core/base/atomic_file.h"
-#include "core/base/config_reader.h"
-#include "core/base/crc32.h"
-#include "core/base/format.h"
+#include "base/atomic_file.h"
+#include "base/config_reader.h"
+#include "base/crc32.h"
+#include "base/format.h"
 
 #include <nlohmann/json.hpp>
 #include <unistd.h>

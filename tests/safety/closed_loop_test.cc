@@ -11,8 +11,8 @@
 #include "core/runner.h"
 #include "learning/learned_controller.h"
 #include "planners/controller_factory.h"
-#include "planners/safety/safety_layer.h"
-#include "planners/safety/safety_spec.h"
+#include "safety/safety_layer.h"
+#include "safety/safety_spec.h"
 #include "tests/core/test_world.h"
 
 #include <gtest/gtest.h>

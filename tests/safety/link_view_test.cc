@@ -2,9 +2,9 @@
 // it knows no more than the controller it wraps: around an onboard controller its constraints
 // are built from the other entities as that UAV last heard of them.
 
-#include "core/base/rng.h"
+#include "base/rng.h"
 #include "planners/reactive.h"
-#include "planners/safety/safety_layer.h"
+#include "safety/safety_layer.h"
 #include "tests/core/test_world.h"
 
 #include <gtest/gtest.h>

@@ -20,8 +20,8 @@
 /// action) or `brake` (decelerate along the current velocity within a_max).
 
 #include "core/controller.h"
-#include "planners/safety/ipopt_projection.h"
-#include "planners/safety/projection.h"
+#include "safety/ipopt_projection.h"
+#include "safety/projection.h"
 
 #include <array>
 #include <cstdint>

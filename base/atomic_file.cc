@@ -1,6 +1,6 @@
-#include "core/base/atomic_file.h"
+#include "base/atomic_file.h"
 
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 
 #include <fcntl.h>
 #include <unistd.h>

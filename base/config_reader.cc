@@ -1,4 +1,4 @@
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 
 #include <cerrno>
 #include <cmath>

@@ -1,6 +1,6 @@
-#include "planners/safety/safety_layer.h"
+#include "safety/safety_layer.h"
 
-#include "planners/safety/safety_spec.h"
+#include "safety/safety_spec.h"
 
 #include <nlohmann/json.hpp>
 

@@ -1,10 +1,10 @@
 // The safety layer around a controller: unchanged safe commands, constraint satisfaction on
 // random states, fallbacks, every mapped Ipopt outcome, statistics, one solver per thread.
 
-#include "planners/safety/safety_layer.h"
+#include "safety/safety_layer.h"
 
-#include "core/base/config_reader.h"
-#include "core/base/rng.h"
+#include "base/config_reader.h"
+#include "base/rng.h"
 #include "planners/reactive.h"
 #include "tests/core/test_world.h"
 

@@ -7,7 +7,7 @@
 /// objects costs more than solving a 3-variable problem. MUMPS is not thread-safe even across
 /// instances (Fortran module state), so Ipopt solves are also serialised process-wide.
 
-#include "planners/safety/projection.h"
+#include "safety/projection.h"
 
 #include <cstdint>
 #include <string>

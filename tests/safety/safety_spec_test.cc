@@ -1,8 +1,8 @@
 // The safety layer's parameter strings and YAML files: one declaration per field, so both
 // forms, validation and the summary echo agree.
 
-#include "core/base/config_reader.h"
-#include "planners/safety/safety_spec.h"
+#include "base/config_reader.h"
+#include "safety/safety_spec.h"
 #include "tests/temp_dir.h"
 
 #include <gtest/gtest.h>

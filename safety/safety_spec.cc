@@ -1,7 +1,7 @@
-#include "planners/safety/safety_spec.h"
+#include "safety/safety_spec.h"
 
-#include "core/base/config_reader.h"
-#include "core/base/param_table.h"
+#include "base/config_reader.h"
+#include "base/param_table.h"
 
 #include <nlohmann/json.hpp>
 

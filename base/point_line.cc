@@ -1,6 +1,6 @@
-#include "core/base/point_line.h"
+#include "base/point_line.h"
 
-#include "core/base/config_reader.h"
+#include "base/config_reader.h"
 
 #include <cmath>
 #include <sstream>

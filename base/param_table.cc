@@ -1,4 +1,4 @@
-#include "core/base/param_table.h"
+#include "base/param_table.h"
 
 #include <cerrno>
 #include <climits>

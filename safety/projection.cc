@@ -1,4 +1,4 @@
-#include "planners/safety/projection.h"
+#include "safety/projection.h"
 
 #include "core/simulator.h"
 #include "core/world_view.h"

@@ -1,10 +1,10 @@
 // The projection model: exact derivatives against finite differences, the certified analytic
 // optimum against Ipopt, and the re-check against the simulator.
 
-#include "planners/safety/ipopt_projection.h"
-#include "planners/safety/projection.h"
+#include "safety/ipopt_projection.h"
+#include "safety/projection.h"
 
-#include "core/base/rng.h"
+#include "base/rng.h"
 #include "core/simulator.h"
 #include "geometry/closed_form.h"
 #include "tests/core/test_world.h"

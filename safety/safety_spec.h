@@ -2,11 +2,11 @@
 /// The safety layer's settings as users write them: on the command line
 ///   --safety none | ipopt[,key=value...] | cbf[,key=value...] | FILE.yaml
 /// and in a YAML file (`mode: ipopt|cbf` plus the same keys). Every settable field of
-/// SafetyConfig is declared once in safety_spec.cc, in an io::Param table (core/base/param_table.h:
+/// SafetyConfig is declared once in safety_spec.cc, in an io::Param table (base/param_table.h:
 /// name, member, unit, bounds, meaning); that one table parses both forms, validates, echoes the
 /// values into summary.json and writes the help text.
 
-#include "planners/safety/safety_layer.h"
+#include "safety/safety_layer.h"
 
 #include <nlohmann/json_fwd.hpp>
 

@@ -6,8 +6,8 @@
 #include "core/runner.h"
 #include "core/trajectory_recorder.h"
 #include "planners/controller_factory.h"
-#include "planners/safety/safety_layer.h"
-#include "planners/safety/safety_spec.h"
+#include "safety/safety_layer.h"
+#include "safety/safety_spec.h"
 #include "tests/core/test_world.h"
 #include "tests/temp_dir.h"
 
