@@ -332,6 +332,32 @@ std::string ParamsHelp(const std::vector<Param<Config>>& params, const Config& d
   return s;
 }
 
+/// The table as Markdown, one row per field: key, unit, range, one column per entry of
+/// `defaults` (its label, the value in that config), meaning. What the docs' parameter tables
+/// are generated from (`vertiport params --markdown`).
+template <typename Config>
+std::string ParamsMarkdown(const std::vector<Param<Config>>& params,
+                           const std::vector<std::pair<std::string, Config>>& defaults) {
+  auto cell = [](std::string text) {
+    std::string out;
+    for (char c : text) out += c == '|' ? std::string("\\|") : std::string(1, c);
+    return out;
+  };
+  std::string s = "| key | unit | range |";
+  std::string rule = "|---|---|---|";
+  for (const auto& d : defaults) {
+    s += " " + d.first + " |";
+    rule += "---|";
+  }
+  s += " meaning |\n" + rule + "---|\n";
+  for (const Param<Config>& p : params) {
+    s += "| `" + std::string(p.name) + "` | " + cell(p.unit) + " | " + cell(BoundsText(p)) + " |";
+    for (const auto& d : defaults) s += " " + cell(p.get(d.second).dump()) + " |";
+    s += " " + cell(p.doc) + (p.required ? " (required)" : "") + " |\n";
+  }
+  return s;
+}
+
 // The YAML reading of one field (param_table.cc): `get` gives the current value, `set` stores.
 void ReadYamlField(MapReader* reader, const std::string& key, ParamKind kind, double lo,
                    bool lo_open, double hi, bool hi_open, const std::vector<std::string>& choices,

@@ -1,11 +1,11 @@
 #include "core/demonstrations.h"
 
 #include "base/atomic_file.h"
+#include "base/byte_io.h"
 #include "base/config_reader.h"
 
 #include <cmath>
 #include <cstring>
-#include <fstream>
 
 namespace vp::core {
 namespace {
@@ -13,46 +13,16 @@ namespace {
 constexpr char kMagic[8] = {'V', 'P', 'D', 'E', 'M', 'O', '1', '\0'};
 constexpr std::uint32_t kVersion = 1;
 
-template <typename T>
-void Put(std::ostream& out, const T& v) {
-  out.write(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-
-class Reader {
- public:
-  explicit Reader(const std::string& path) : path_(path), in_(path, std::ios::binary) {
-    if (!in_) throw io::ConfigError(path + ": cannot open demonstrations file");
-  }
-  template <typename T>
-  T Get(const char* what) {
-    T v;
-    in_.read(reinterpret_cast<char*>(&v), sizeof(T));
-    if (!in_) Fail(std::string("truncated while reading ") + what);
-    offset_ += sizeof(T);
-    return v;
-  }
-  /// Reads n floats; NaN or infinity is an error (it would poison every gradient of training).
-  void GetFloats(float* out, std::size_t n, const char* what) {
-    in_.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n * sizeof(float)));
-    if (!in_) Fail(std::string("truncated while reading ") + what);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!std::isfinite(out[i])) {
-        offset_ += i * sizeof(float);
-        Fail(std::string(what) + ": value " + std::to_string(out[i]) + " is not finite");
-      }
+// Reads n floats; NaN or infinity is an error (it would poison every gradient of training).
+void GetFiniteFloats(io::ByteReader& in, float* out, std::size_t n, const char* what) {
+  const std::size_t start = in.offset();
+  in.GetArray(out, n, what);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(out[i])) {
+      in.FailAt(start + i * sizeof(float), std::string(what) + ": value " + std::to_string(out[i]) + " is not finite");
     }
-    offset_ += n * sizeof(float);
   }
-  [[noreturn]] void Fail(const std::string& what) const {
-    throw io::ConfigError(path_ + ": byte " + std::to_string(offset_) + ": " + what);
-  }
-  bool AtEnd() { return in_.peek() == std::char_traits<char>::eof(); }
-
- private:
-  std::string path_;
-  std::ifstream in_;
-  std::size_t offset_ = 0;
-};
+}
 
 }  // namespace
 
@@ -106,38 +76,34 @@ void DemonstrationRecorder::EndEpisode(const Model&, const EpisodeState& state) 
 }
 
 void WriteDemonstrations(const std::string& path, const Demonstrations& demos) {
-  io::AtomicFile file(path, std::ios::binary);
-  std::ostream& out = file.stream();
-  out.write(kMagic, sizeof(kMagic));
-  Put(out, kVersion);
-  Put(out, static_cast<std::uint32_t>(kEgoFeatures));
-  Put(out, static_cast<std::uint32_t>(kEntityFeatures));
-  Put(out, std::uint32_t{0});
-  Put(out, static_cast<std::uint64_t>(demos.size()));
+  io::ByteWriter out;
+  out.PutArray(kMagic, sizeof(kMagic));
+  out.Put(kVersion);
+  out.Put(static_cast<std::uint32_t>(kEgoFeatures));
+  out.Put(static_cast<std::uint32_t>(kEntityFeatures));
+  out.Put(std::uint32_t{0});
+  out.Put(static_cast<std::uint64_t>(demos.size()));
   for (std::size_t k = 0; k < demos.size(); ++k) {
     const DemoRecord& r = demos.records[k];
-    Put(out, static_cast<std::int64_t>(r.episode));
-    Put(out, static_cast<std::int32_t>(r.uav));
-    Put(out, static_cast<std::int32_t>(r.step));
-    Put(out, static_cast<std::uint8_t>(r.mission == MissionType::kLanding ? 0 : 1));
-    Put(out, r.outcome);
+    out.Put(static_cast<std::int64_t>(r.episode));
+    out.Put(static_cast<std::int32_t>(r.uav));
+    out.Put(static_cast<std::int32_t>(r.step));
+    out.Put(static_cast<std::uint8_t>(r.mission == MissionType::kLanding ? 0 : 1));
+    out.Put(r.outcome);
     const int n = demos.obs.num_entities(static_cast<int>(k));
-    Put(out, static_cast<std::uint16_t>(n));
-    out.write(reinterpret_cast<const char*>(demos.obs.ego_of(static_cast<int>(k))),
-              kEgoFeatures * sizeof(float));
-    if (n > 0) {
-      out.write(reinterpret_cast<const char*>(demos.obs.entity(static_cast<int>(k), 0)),
-                static_cast<std::streamsize>(n * kEntityFeatures * sizeof(float)));
-    }
-    out.write(reinterpret_cast<const char*>(&demos.actions[3 * k]), 3 * sizeof(float));
+    out.Put(static_cast<std::uint16_t>(n));
+    out.PutArray(demos.obs.ego_of(static_cast<int>(k)), kEgoFeatures);
+    if (n > 0) out.PutArray(demos.obs.entity(static_cast<int>(k), 0), static_cast<std::size_t>(n) * kEntityFeatures);
+    out.PutArray(&demos.actions[3 * k], 3);
   }
-  file.Commit();
+  io::WriteFileAtomically(path, out.bytes());
 }
 
 Demonstrations ReadDemonstrations(const std::string& path) {
-  Reader in(path);
+  const std::string bytes = io::ReadFileBytes(path, "demonstrations file");
+  io::ByteReader in(bytes, path);
   char magic[8];
-  for (char& c : magic) c = in.Get<char>("magic");
+  in.GetArray(magic, sizeof(magic), "magic");
   if (std::memcmp(magic, kMagic, sizeof(kMagic)) != 0) in.Fail("not a demonstrations file (bad magic)");
   const auto version = in.Get<std::uint32_t>("version");
   if (version != kVersion) in.Fail("unsupported version " + std::to_string(version));
@@ -169,11 +135,11 @@ Demonstrations ReadDemonstrations(const std::string& path) {
     r.mission = mission == 0 ? MissionType::kLanding : MissionType::kTakeoff;
     r.outcome = in.Get<std::uint8_t>("outcome");
     const auto n = in.Get<std::uint16_t>("entity_count");
-    in.GetFloats(ego_buf, kEgoFeatures, "ego features");
+    GetFiniteFloats(in, ego_buf, kEgoFeatures, "ego features");
     ent_buf.resize(static_cast<std::size_t>(n) * kEntityFeatures);
-    in.GetFloats(ent_buf.data(), ent_buf.size(), "entity features");
+    GetFiniteFloats(in, ent_buf.data(), ent_buf.size(), "entity features");
     float a[3];
-    in.GetFloats(a, 3, "action");
+    GetFiniteFloats(in, a, 3, "action");
     d.records.push_back(r);
     d.obs.agent_uav.push_back(r.uav);
     d.obs.ego.insert(d.obs.ego.end(), ego_buf, ego_buf + kEgoFeatures);

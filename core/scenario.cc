@@ -162,6 +162,8 @@ void ScenarioConfig::Validate() const {
   if (!airspace.empty()) throw io::ConfigError("airspace: " + airspace);
 }
 
+std::string ScenarioParamsMarkdown() { return io::ParamsMarkdown(Params(), {{"default", ScenarioConfig()}}); }
+
 nlohmann::json ScenarioParamsJson(const ScenarioConfig& config) {
   return io::ParamsJson(Params(), config);
 }

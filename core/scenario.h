@@ -107,6 +107,9 @@ ScenarioConfig LoadScenarioConfig(const std::string& path);
 /// `scenario_params`; `vertiport` is the resolved path).
 nlohmann::json ScenarioParamsJson(const ScenarioConfig& config);
 
+/// The scenario keys as a Markdown table (`vertiport params --markdown scenario`).
+std::string ScenarioParamsMarkdown();
+
 /// Flat names of the numeric fields: nested ones by alias (num_uavs for uav.count, nce_speed,
 /// reward_step, link_loss, ...), top-level ones by name (dt, sensing_range, ...).
 const std::vector<std::string>& ScenarioOverrideNames();

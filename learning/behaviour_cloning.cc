@@ -46,7 +46,7 @@ BcReport BehaviourClone(PolicyNet& net, const DemoSet& demos, const TrainConfig&
         if (plan.count() > 1) loss = loss * (double(e - b) / double(rows.size()));
         grads[k] = Gradients(loss, params);
       });
-      StepOptimiser(opt, params, grads, config.max_grad_norm * 10.0, config.threads);
+      StepOptimiser(opt, params, grads, config.max_grad_norm * 10.0);
       for (int k = 0; k < plan.count(); ++k) sum += losses[k] * plan.size(k);
       count += rows.size();
     }
@@ -133,5 +133,17 @@ DemoSet LoadDemoSet(const std::string& path, double sensing_range) {
   }
   return out;
 }
+
+void AppendDemoSet(const DemoSet& more, DemoSet* data) {
+  if (data->obs.entity_offset.empty()) data->obs.Clear();
+  const int base = static_cast<int>(data->obs.entities.size() / core::kEntityFeatures);
+  data->obs.agent_uav.insert(data->obs.agent_uav.end(), more.obs.agent_uav.begin(), more.obs.agent_uav.end());
+  data->obs.ego.insert(data->obs.ego.end(), more.obs.ego.begin(), more.obs.ego.end());
+  data->obs.entities.insert(data->obs.entities.end(), more.obs.entities.begin(), more.obs.entities.end());
+  for (int a = 0; a < more.obs.num_agents; ++a) data->obs.entity_offset.push_back(base + more.obs.entity_offset[a + 1]);
+  data->obs.num_agents += more.obs.num_agents;
+  data->actions.insert(data->actions.end(), more.actions.begin(), more.actions.end());
+}
+
 
 }  // namespace vp::learning

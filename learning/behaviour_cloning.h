@@ -7,7 +7,7 @@
 #include "core/observation.h"
 #include "base/rng.h"
 #include "learning/policy_net.h"
-#include "learning/trainer.h"
+#include "learning/train_config.h"
 
 #include <string>
 #include <vector>
@@ -24,6 +24,9 @@ struct DemoSet {
 /// Reads a demonstrations file (core/demonstrations.h format) keeping only the entities
 /// within `sensing_range` so the observation matches what the policy will see.
 DemoSet LoadDemoSet(const std::string& path, double sensing_range);
+
+/// Appends the samples of `more` to `data`.
+void AppendDemoSet(const DemoSet& more, DemoSet* data);
 
 struct BcReport {
   std::int64_t samples = 0;

@@ -7,7 +7,7 @@
 ///
 /// Why not LibTorch's intra-op threads: the networks here are small (widths 10-256), so most
 /// products are too small to split well, and OpenMP threads spinning beside OpenBLAS's own made
-/// two threads slower than one (issue 11). Independent shards keep both cores busy on whole
+/// two threads slower than one. Independent shards keep both cores busy on whole
 /// products.
 
 #include <torch/torch.h>
@@ -43,23 +43,13 @@ void RunShards(int shards, const std::function<void(int k)>& fn);
 /// use), without touching any parameter's .grad: safe to call from several threads at once.
 std::vector<torch::Tensor> Gradients(const torch::Tensor& loss, const std::vector<torch::Tensor>& params);
 
-/// clip_grad_norm_'s coefficient, clamp(max_norm / (total_norm + 1e-6), max = 1), in the float
-/// operations LibTorch runs for it on a 0-dim float tensor (ppo_test.cc compares them).
-float ClipCoefficient(float total_norm, double max_norm);
-
-/// One optimiser step from the shards' gradients, with the bits of the library's way
-/// (tests/learning/ppo_test.cc compares them):
-///   opt.zero_grad(); each .grad = the sum over shards in shard order (a parameter no shard has a
-///   gradient for keeps a zeroed .grad if it had one);
-///   torch::nn::utils::clip_grad_norm_(params, max_norm); opt.step().
-/// `opt` must be a one-group Adam over exactly `params`, with one gradient (or none) per
-/// parameter from each shard. Unlike zero_grad, a .grad that is a plain tensor is overwritten
-/// in place, not replaced. The parameters are shared out over `threads` in two parallel
-/// sections (sum and norms; clip and Adam), each parameter's work its own, so the bits do not
-/// depend on `threads`. Where LibTorch runs its AVX2 / AVX-512 kernels, clip and Adam are one
-/// pass per parameter (data_parallel.cc says how its elements match those kernels).
-/// Returns the total gradient norm before clipping (0 if no parameter has a gradient).
+/// One optimiser step from the shards' gradients, as the library makes it: opt.zero_grad();
+/// each parameter's .grad = the sum of the shards' gradients in shard order (a parameter no
+/// shard has a gradient for keeps zero_grad's); torch::nn::utils::clip_grad_norm_(params,
+/// max_norm); opt.step(). `per_shard` holds one gradient (or an undefined tensor) per
+/// parameter from each shard. Returns the total gradient norm before clipping (0 if no
+/// parameter has a gradient, and then no step is taken).
 double StepOptimiser(torch::optim::Adam& opt, const std::vector<torch::Tensor>& params,
-                     const std::vector<std::vector<torch::Tensor>>& per_shard, double max_norm, int threads = 1);
+                     const std::vector<std::vector<torch::Tensor>>& per_shard, double max_norm);
 
 }  // namespace vp::learning

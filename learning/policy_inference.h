@@ -3,12 +3,10 @@
 /// evaluation (steps of 1-100 agents) and re-evaluating a rollout (up to 4 096 rows); and the
 /// inputs of training's forward, built by the same code. Internal to learning/.
 ///
-/// It gives the same bits as PolicyNet::Forward: the same sgemm calls (the layout LibTorch's
-/// Linear uses, bias copied in first, beta 1), and every element-wise step in the same float
-/// operations in the same order (tests/learning/policy_inference_test.cc checks every
-/// architecture bit for bit). The one transcendental, the canonical frame's atan2, is LibTorch's
-/// own (DestinationQuadrant) on a tensor of the same length, since its vector and scalar paths
-/// may round differently. A rollout therefore gives the same bytes with either.
+/// It agrees with PolicyNet::Forward within 1e-5 relative (tests/learning/policy_inference_test.cc
+/// checks every architecture): the same sgemm calls in the layout LibTorch's Linear uses, and
+/// the element-wise steps in the same order. Nothing relies on the two giving the same bits:
+/// determinism means the same binary, config, seed and thread count give the same bytes.
 ///
 /// A snapshot: later updates of the net are not seen. One instance per thread.
 

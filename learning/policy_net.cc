@@ -3,6 +3,7 @@
 #include "base/atomic_file.h"
 #include "base/config_reader.h"
 #include "base/format.h"
+#include "base/moments.h"
 #include "learning/policy_file.h"
 #include "learning/policy_inference.h"
 
@@ -51,19 +52,24 @@ int HeadInput(const NetConfig& c) {
          (c.encoder == EncoderKind::kDeepSet ? c.embedding : c.nno_k * NnoSlotFeatures(c));
 }
 
-// Merges batch moments into running ones (Chan et al.).
+// Merges a batch's moments into the running ones, feature by feature (io::MergeMoments).
 void Merge(torch::Tensor& mean, torch::Tensor& var, torch::Tensor& count, const torch::Tensor& x) {
   if (x.size(0) == 0) return;
   const torch::Tensor xd = x.to(torch::kFloat64);
+  const torch::Tensor bm = xd.mean(0).contiguous();
+  const torch::Tensor bv = xd.var(0, /*unbiased=*/false).contiguous();
   const double n = static_cast<double>(x.size(0));
-  const torch::Tensor bm = xd.mean(0);
-  const torch::Tensor bv = xd.var(0, /*unbiased=*/false);
   const double c = count.item<double>();
-  const double total = c + n;
-  const torch::Tensor delta = bm - mean;
-  mean.add_(delta * (n / total));
-  var.copy_((var * c + bv * n + delta.pow(2) * (c * n / total)) / total);
-  count.fill_(total);
+  double* m = mean.data_ptr<double>();
+  double* v = var.data_ptr<double>();
+  const double* batch_mean = bm.data_ptr<double>();
+  const double* batch_var = bv.data_ptr<double>();
+  for (std::int64_t k = 0; k < mean.numel(); ++k) {
+    const io::Moments merged = io::MergeMoments({m[k], v[k], c}, {batch_mean[k], batch_var[k], n});
+    m[k] = merged.mean;
+    v[k] = merged.var;
+  }
+  count.fill_(c + n);
 }
 
 // Architecture fields must be in the ranges `train` accepts before any layer is allocated:

@@ -1,9 +1,11 @@
 #pragma once
-/// The pieces of PPO-GAE that tests check by hand (internal to learning/; includes torch).
+/// PPO-GAE: advantages (GAE), the clipped loss, reward scaling and the minibatch update over a
+/// rollout (internal to learning/; includes torch).
 
+#include "base/moments.h"
 #include "base/rng.h"
-#include "core/observation.h"
 #include "learning/policy_net.h"
+#include "learning/rollout.h"
 
 #include <torch/torch.h>
 
@@ -37,42 +39,14 @@ PpoLoss ComputePpoLoss(const torch::Tensor& logp, const torch::Tensor& logp_old,
                        double value_coef, double entropy_coef,
                        const torch::Tensor& value_old = {}, double value_clip = 0.0);
 
-/// Agent samples of one rollout, in time order.
-struct Rollout {
-  core::Observation obs;           ///< one agent row per sample
-  std::vector<float> actions;      ///< 3 per sample: the Gaussian sample u (before projection)
-  std::vector<float> logp, value, reward;
-  std::vector<std::uint8_t> done;  ///< the agent's mission ended with this step
-  std::vector<int> next;           ///< next sample of the same agent, -1 if none
-  std::vector<float> bootstrap;    ///< value after a chain cut by the horizon, else 0
-  std::vector<float> advantage, returns;
-  std::vector<double> episode_reward;
-  std::int64_t missions = 0, successes = 0, collisions = 0, timeouts = 0;
-  std::int64_t env_steps = 0;
-  std::size_t size() const { return logp.size(); }
-  /// No samples, episodes or counts.
-  bool empty() const { return size() == 0 && episode_reward.empty() && missions == 0 && env_steps == 0; }
-  /// Empty again, the buffers' capacity kept.
-  void Clear();
-};
-
-/// Appends `part`, collected on its own (its sample indices start at 0), to `into`: samples,
-/// observations and episode counts, with `next` moved by the samples already in `into`. An
-/// empty `into` takes `part`'s buffers instead of a copy (and leaves `part` its own).
-void AppendRollout(Rollout&& part, Rollout* into);
-
-/// Running mean and variance of a scalar stream (Chan et al.'s parallel merge), for scaling
-/// rewards by the spread of the discounted return (SB3's VecNormalize, CleanRL's
-/// NormalizeReward).
-struct RunningMoments {
-  double mean = 0.0, var = 1.0, count = 1e-4;
-  void Add(const std::vector<double>& x);
-};
+/// The return statistics reward scaling starts from (SB3's VecNormalize: a variance of 1 over
+/// a token count, so the first rollout's spread dominates at once).
+constexpr io::Moments kInitialReturnMoments{0.0, 1.0, 1e-4};
 
 /// Divides every reward by the running standard deviation of the discounted return each agent
 /// has collected so far in its episode (updated with this rollout first), then clips to
 /// +-clip. The rollout must hold whole episodes (chains start at an episode's first step).
-void ScaleRewardsByReturnSpread(double gamma, double clip, RunningMoments* moments, Rollout* r);
+void ScaleRewardsByReturnSpread(double gamma, double clip, io::Moments* moments, Rollout* r);
 
 /// The knobs of one PPO update.
 struct PpoSettings {
@@ -99,21 +73,6 @@ struct PpoStats {
   double approx_kl = 0.0;      ///< mean over the update's minibatches
   double clip_fraction = 0.0;  ///< mean over the update's minibatches
   double value_loss = 0.0;     ///< of the last minibatch
-};
-
-/// Wall time spent in each phase of training, s (summed over iterations), to show where the
-/// next bottleneck is.
-struct PhaseTimes {
-  double simulate = 0.0;  ///< core::Step of the rollout's environments
-  double observe = 0.0;   ///< building the agents' observations
-  double infer = 0.0;     ///< the rollout's batched forward passes, action sampling, log-probabilities
-  // With rollouts flown in parts side by side, their wall time is shared out over simulate,
-  // observe and infer in the parts' own proportions.
-  double forward = 0.0;   ///< PPO update: forward pass and loss
-  double backward = 0.0;  ///< PPO update: backward pass
-  double optimise = 0.0;  ///< PPO update: the shards' gradients summed, clipped, Adam's step
-  std::int64_t agents = 0, entities = 0;  ///< rollout agent rows and the entities they saw
-  double Total() const { return simulate + observe + infer + forward + backward + optimise; }
 };
 
 /// PPO epochs over shuffled minibatches of `r` (advantage and returns filled in), advantages

@@ -133,6 +133,8 @@ void SetOmplConfigField(const std::string& key, const std::string& value, OmplCo
 
 nlohmann::json OmplParamsJson(const OmplConfig& config) { return io::ParamsJson(Params(), config); }
 
+std::string OmplParamsMarkdown() { return io::ParamsMarkdown(Params(), {{"default", OmplConfig()}}); }
+
 std::string OmplParamsHelp() {
   return "ompl:<PLANNER>[,key=value...] keys:\n" + io::ParamsHelp(Params(), OmplConfig());
 }

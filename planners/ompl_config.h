@@ -92,5 +92,7 @@ nlohmann::json OmplParamsJson(const OmplConfig& config);
 
 /// One line per settable field: name [unit] in bounds, default: meaning (for --help).
 std::string OmplParamsHelp();
+/// The same as a Markdown table (`vertiport params --markdown ompl`).
+std::string OmplParamsMarkdown();
 
 }  // namespace vp::planners

@@ -240,6 +240,10 @@ nlohmann::json SafetyParamsJson(const SafetyConfig& config) {
   return j;
 }
 
+std::string SafetyParamsMarkdown() {
+  return io::ParamsMarkdown(Params(), {{"ipopt", DefaultSafetyConfig("ipopt")}, {"cbf", DefaultSafetyConfig("cbf")}});
+}
+
 std::string SafetyParamsHelp() {
   const SafetyConfig ipopt = DefaultSafetyConfig("ipopt");
   const SafetyConfig cbf = DefaultSafetyConfig("cbf");

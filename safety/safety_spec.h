@@ -32,5 +32,7 @@ nlohmann::json SafetyParamsJson(const SafetyConfig& config);
 
 /// One line per parameter: name, unit, default, bounds, meaning (for --help and the README).
 std::string SafetyParamsHelp();
+/// The same as a Markdown table (`vertiport params --markdown safety`).
+std::string SafetyParamsMarkdown();
 
 }  // namespace vp::safety

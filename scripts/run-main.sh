@@ -13,6 +13,14 @@ bin="${VP_BUILD_DIR:-build}/apps/vertiport"
 out="${VP_OUT:-out}"
 episodes="${VP_EPISODES:-100}"
 mkdir -p "$out"
+# What made this output (scripts/refresh-results.sh copies it into docs/results/SOURCE.md).
+{
+  echo "commit: $(git rev-parse HEAD 2>/dev/null || echo unknown)$(git diff --quiet HEAD 2>/dev/null || echo ' (with uncommitted changes)')"
+  echo "date: $(date -u +%Y-%m-%dT%H:%M:%SZ)"
+  echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(awk '/MemTotal/ {printf "%.0f GiB", $2 / 1048576}' /proc/meminfo), $(. /etc/os-release && echo "$PRETTY_NAME")"
+  echo "command: VP_EPISODES=${VP_EPISODES:-} VP_RANKS=${VP_RANKS:-2} bash scripts/run-main.sh"
+  echo "episodes: $episodes"
+} >"$out/manifest.txt"
 
 echo "== 1. geometry kernel: closed form and FCL against CGAL exact arithmetic"
 "$bin" validate-geometry --samples 200000 --seed 1

@@ -16,6 +16,7 @@ function(vp_add_test_folder folder)
   endforeach()
 endfunction()
 
+vp_add_test_folder(base vp::base)
 vp_add_test_folder(geometry vp::geometry vp::geometry_exact)
 vp_add_test_folder(core vp::core vp::planners)
 vp_add_test_folder(planners vp::core vp::planners)
@@ -110,6 +111,9 @@ if(TARGET vertiport)
     # FedAvg: a lost client left out, resume after a stop and a kill, bad files.
     vp_add_cli_test(federated apps/federated/federated_cli_test.sh)
   endif()
+  # The docs' parameter tables are what `vertiport params --markdown` prints today.
+  add_test(NAME docs_param_tables
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/docs-tables.py --check --bin $<TARGET_FILE:vertiport>)
   # Hostile inputs, one group per class of failure.
   add_test(NAME cli_hostile_inputs
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile_inputs.sh $<TARGET_FILE:vertiport>

@@ -3,7 +3,8 @@
 #include "apps/ranks/ranks.h"
 #include "base/atomic_file.h"
 #include "base/config_reader.h"
-#include "base/crc32.h"
+#include "base/byte_io.h"
+#include "base/param_table.h"
 #include "base/format.h"
 #include "base/manifested_directory.h"
 #include "base/rng.h"
@@ -26,7 +27,6 @@ namespace vp::federated {
 namespace {
 
 namespace fs = std::filesystem;
-using Moments = learning::PolicyParameters::Moments;
 
 std::string Resolve(const std::string& base_file, const std::string& path) {
   if (path.empty() || fs::path(path).is_absolute()) return path;
@@ -35,51 +35,97 @@ std::string Resolve(const std::string& base_file, const std::string& path) {
 
 }  // namespace
 
+const std::vector<io::Param<Federation>>& FederationParams() {
+  using K = io::ParamKind;
+  using F = Federation;
+  using io::kNoBound;
+  static const std::vector<io::Param<F>> params = [] {
+    io::Param<F> rounds = io::Field("rounds", K::kInt, "", 0, false, 100000, false, &F::rounds,
+                                    "communication rounds");
+    rounds.required = true;
+    io::Param<F> local = io::Field("local_iterations", K::kInt, "", 1, false, 100000, false, &F::local_iterations,
+                                   "local iterations per client per round (E)");
+    local.required = true;
+    return std::vector<io::Param<F>>{
+        io::Field("train_config", K::kText, "", 0, false, 0, false, &F::train_config,
+                  "training config shared by all clients, relative to this file (empty: the defaults)"),
+        io::Choice<F>(
+            "algo", {"dream", "nno"}, "encoder; must agree with train_config",
+            [](const F& f) { return nlohmann::json(f.algo); },
+            [](F* f, const nlohmann::json& v) { f->algo = v.get<std::string>(); }),
+        io::Field("init_policy", K::kText, "", 0, false, 0, false, &F::init_policy,
+                  "global model of round 0 (empty: a fresh net seeded by seed)"),
+        io::Field("seed", K::kUint64, "", 0, false, 0, false, &F::seed,
+                  "global init, client selection and link draws"),
+        rounds,
+        local,
+        io::EnumChoice<F, F::LocalTraining>(
+            "local_training", {{"ppo", F::LocalTraining::kPpo}, {"dagger", F::LocalTraining::kDagger}},
+            &F::local_training,
+            "a local iteration is a PPO iteration, or a DAgger round labelled by the client's expert"),
+        io::EnumChoice<F, Weighting>("weighting", {{"samples", Weighting::kSamples}, {"uniform", Weighting::kUniform}},
+                                     &F::weighting, "FedAvg weights: by local samples, or uniform"),
+        io::Field("participation", K::kReal, "", 0.0, true, 1.0, false, &F::participation,
+                  "fraction of clients chosen per round (at least one)"),
+        io::Field("deadline_s", K::kReal, "s", 0.0, false, kNoBound, true, &F::deadline_s,
+                  "updates arriving later are left out (0: no deadline)"),
+        io::Field("validation_episodes", K::kInt, "", 1, false, 100000, false, &F::validation_episodes,
+                  "episodes of each client's world flown with the global model after a round"),
+        io::Field("validation_seed", K::kUint64, "", 0, false, 0, false, &F::validation_seed,
+                  "seed of the validation episodes"),
+        io::Field("held_out", K::kText, "", 0, false, 0, false, &F::held_out,
+                  "scenario evaluated with the global model, relative to this file (empty: none)"),
+    };
+  }();
+  return params;
+}
+
+const std::vector<io::Param<Client>>& ClientParams() {
+  using K = io::ParamKind;
+  using io::kNoBound;
+  static const std::vector<io::Param<Client>> params = [] {
+    auto required = [](io::Param<Client> p) {
+      p.required = true;
+      return p;
+    };
+    return std::vector<io::Param<Client>>{
+        required(io::Field("name", K::kText, "", 0, false, 0, false, &Client::name,
+                           "a non-empty word without ',', '/', spaces or quotes, not starting with held_out")),
+        required(io::Field("scenario", K::kText, "", 0, false, 0, false, &Client::scenario,
+                           "the client's world, relative to this file")),
+        required(io::Field("seed", K::kUint64, "", 0, false, 0, false, &Client::seed,
+                           "training episodes and the client's trainer")),
+        io::Field("expert", K::kText, "", 0, false, 0, false, &Client::expert,
+                  "controller that labels states for DAgger (empty: none)"),
+        io::Field("demos", K::kText, "", 0, false, 0, false, &Client::demos,
+                  "demonstrations for behaviour cloning, relative to this file (empty: none)"),
+        io::Field("compute_rate", K::kReal, "agent steps/s", 0.0, true, kNoBound, true, &Client::compute_rate,
+                  "how fast its edge server trains: the simulated compute time of a round"),
+        io::Field("link.latency_ms", K::kReal, "ms", 0.0, false, kNoBound, true,
+                  +[](Client* c) { return &c->link.latency_ms; }, "one way, per model update"),
+        io::Field("link.bandwidth_mbps", K::kReal, "Mbit/s", 0.0, false, kNoBound, true,
+                  +[](Client* c) { return &c->link.bandwidth_mbps; }, "0: unlimited"),
+        io::Field("link.loss", K::kReal, "", 0.0, false, 1.0, false, +[](Client* c) { return &c->link.loss; },
+                  "probability that the client's update of a round is lost"),
+    };
+  }();
+  return params;
+}
+
 Federation LoadFederation(const std::string& path) {
-  using io::Bound;
   io::MapReader r(io::LoadYamlFile(path), path);
   Federation f;
   f.file = path;
-  r.Read("train_config", &f.train_config);
+  io::ReadParams(FederationParams(), &r, &f);
   f.train_config = Resolve(path, f.train_config);
-  r.Read("algo", &f.algo);
-  if (f.algo != "dream" && f.algo != "nno") r.Fail("algo", "value '" + f.algo + "' must be dream or nno");
-  r.Read("init_policy", &f.init_policy);
   f.init_policy = Resolve(path, f.init_policy);
-  r.Read("seed", &f.seed);
-  r.Require("rounds", &f.rounds, 0, 100000);
-  r.Require("local_iterations", &f.local_iterations, 1, 100000);
-  std::string local = "ppo";
-  r.Read("local_training", &local);
-  if (local == "ppo") {
-    f.local_training = Federation::LocalTraining::kPpo;
-  } else if (local == "dagger") {
-    f.local_training = Federation::LocalTraining::kDagger;
-  } else {
-    r.Fail("local_training", "value '" + local + "' must be ppo or dagger");
-  }
-  std::string weighting = "samples";
-  r.Read("weighting", &weighting);
-  if (weighting == "samples") {
-    f.weighting = Weighting::kSamples;
-  } else if (weighting == "uniform") {
-    f.weighting = Weighting::kUniform;
-  } else {
-    r.Fail("weighting", "value '" + weighting + "' must be samples or uniform");
-  }
-  r.Read("participation", &f.participation, Bound::kPositive);
-  if (f.participation > 1.0) r.Fail("participation", "value " + io::Format("%g", f.participation) + " must be in (0, 1]");
-  r.Read("deadline_s", &f.deadline_s, Bound::kNonNegative);
-  r.Read("validation_episodes", &f.validation_episodes, 1, 100000);
-  r.Read("validation_seed", &f.validation_seed);
-  r.Read("held_out", &f.held_out);
   f.held_out = Resolve(path, f.held_out);
   if (!r.Has("clients")) r.Fail("clients", "is required but missing");
   std::vector<io::MapReader> clients = r.ChildList("clients");
   if (clients.empty()) r.Fail("clients", "needs at least one client");
   for (io::MapReader& c : clients) {
     Client client;
-    c.Require("name", &client.name);
+    io::ReadParams(ClientParams(), &c, &client);
     if (client.name.empty() || client.name.find_first_of(",/\\ \n\"") != std::string::npos ||
         client.name.rfind("held_out", 0) == 0) {
       c.Fail("name", "value '" + client.name + "' must be a non-empty word without ',', '/', spaces "
@@ -88,23 +134,8 @@ Federation LoadFederation(const std::string& path) {
     for (const Client& other : f.clients) {
       if (other.name == client.name) c.Fail("name", "value '" + client.name + "' is used by two clients");
     }
-    c.Require("scenario", &client.scenario);
     client.scenario = Resolve(path, client.scenario);
-    c.Require("seed", &client.seed);
-    c.Read("expert", &client.expert);
-    c.Read("demos", &client.demos);
     client.demos = Resolve(path, client.demos);
-    c.Read("compute_rate", &client.compute_rate, Bound::kPositive);
-    if (c.Has("link")) {
-      io::MapReader link = c.Child("link");
-      link.Read("latency_ms", &client.link.latency_ms, Bound::kNonNegative);
-      link.Read("bandwidth_mbps", &client.link.bandwidth_mbps, Bound::kNonNegative);
-      link.Read("loss", &client.link.loss, Bound::kNonNegative);
-      if (client.link.loss > 1.0) {
-        link.Fail("loss", "value " + io::Format("%g", client.link.loss) + " must be in [0, 1]");
-      }
-      link.Finish();
-    }
     c.Finish();
     f.clients.push_back(client);
   }
@@ -112,154 +143,9 @@ Federation LoadFederation(const std::string& path) {
   return f;
 }
 
-Moments Combine(const Moments& a, const Moments& b) {
-  if (b.count <= 0.0) return a;
-  if (a.count <= 0.0) return b;
-  Moments out = a;
-  const double total = a.count + b.count;
-  for (std::size_t k = 0; k < a.mean.size(); ++k) {
-    const double delta = b.mean[k] - a.mean[k];
-    out.mean[k] = a.mean[k] + delta * (b.count / total);
-    out.var[k] = (a.var[k] * a.count + b.var[k] * b.count + delta * delta * (a.count * b.count / total)) / total;
-  }
-  out.count = total;
-  return out;
-}
-
-Moments Remove(const Moments& whole, const Moments& part) {
-  Moments rest;
-  rest.count = whole.count - part.count;
-  rest.mean.assign(whole.mean.size(), 0.0);
-  rest.var.assign(whole.var.size(), 0.0);
-  if (rest.count <= 0.0) {
-    rest.count = 0.0;
-    return rest;
-  }
-  if (part.count <= 0.0) return whole;
-  // Combine solved for b: whole.mean = part.mean + delta * n / total, and the variance line.
-  const double total = whole.count, n = rest.count, c = part.count;
-  for (std::size_t k = 0; k < whole.mean.size(); ++k) {
-    const double delta = (whole.mean[k] - part.mean[k]) * total / n;
-    rest.mean[k] = part.mean[k] + delta;
-    const double v = (whole.var[k] * total - part.var[k] * c - delta * delta * (c * n / total)) / n;
-    rest.var[k] = std::max(0.0, v);  // rounding can take a zero variance just below zero
-  }
-  return rest;
-}
-
-learning::PolicyParameters Average(const learning::PolicyParameters& global,
-                                   const std::vector<ClientUpdate>& updates, Weighting weighting) {
-  if (updates.empty()) return global;
-  double total = 0.0;
-  for (const ClientUpdate& u : updates) total += weighting == Weighting::kSamples ? u.samples : 1.0;
-  if (!(total > 0.0)) {
-    throw std::invalid_argument("federated average: the updates hold no samples to weight by");
-  }
-  learning::PolicyParameters out = global;
-  std::vector<double> sum(global.weights.size(), 0.0);
-  for (const ClientUpdate& u : updates) {
-    if (u.params.weights.size() != sum.size()) {
-      throw std::invalid_argument("federated average: an update of " + std::to_string(u.params.weights.size()) +
-                                  " weights for a model of " + std::to_string(sum.size()));
-    }
-    const double w = (weighting == Weighting::kSamples ? u.samples : 1.0) / total;
-    for (std::size_t k = 0; k < sum.size(); ++k) sum[k] += w * u.params.weights[k];
-  }
-  for (std::size_t k = 0; k < sum.size(); ++k) out.weights[k] = static_cast<float>(sum[k]);
-  if (updates.size() == 1) {  // the same merge, without the rounding of taking it apart
-    out.ego = updates[0].params.ego;
-    out.entities = updates[0].params.entities;
-    return out;
-  }
-  // Each client's statistics are the global ones plus its own data: merge what each added.
-  for (const ClientUpdate& u : updates) {
-    out.ego = Combine(out.ego, Remove(u.params.ego, global.ego));
-    out.entities = Combine(out.entities, Remove(u.params.entities, global.entities));
-  }
-  return out;
-}
-
-namespace {
-
-constexpr char kMagic[8] = {'V', 'P', 'F', 'E', 'D', 'A', 'V', '1'};
-
-template <typename T>
-void Put(std::string* out, const T& v) {
-  out->append(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-template <typename T>
-void PutVector(std::string* out, const std::vector<T>& v) {
-  Put<std::uint64_t>(out, v.size());
-  out->append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
-}
-
-class Reader {
- public:
-  explicit Reader(const std::string& b) : b_(b) {}
-  template <typename T>
-  T Get() {
-    Need(sizeof(T));
-    T v;
-    std::memcpy(&v, b_.data() + at_, sizeof(T));
-    at_ += sizeof(T);
-    return v;
-  }
-  template <typename T>
-  std::vector<T> GetVector() {
-    const auto n = Get<std::uint64_t>();
-    if (n > (b_.size() - at_) / sizeof(T)) throw std::invalid_argument("federated message: truncated");
-    std::vector<T> v(n);
-    if (n > 0) std::memcpy(v.data(), b_.data() + at_, n * sizeof(T));  // data() may be null
-    at_ += n * sizeof(T);
-    return v;
-  }
-  bool AtEnd() const { return at_ == b_.size(); }
-
- private:
-  void Need(std::size_t n) const {
-    if (b_.size() - at_ < n) throw std::invalid_argument("federated message: truncated");
-  }
-  const std::string& b_;
-  std::size_t at_ = 0;
-};
-
-}  // namespace
-
-std::string Pack(const ClientUpdate& u) {
-  std::string out(kMagic, sizeof(kMagic));
-  Put(&out, u.samples);
-  PutVector(&out, u.params.weights);
-  for (const Moments* m : {&u.params.ego, &u.params.entities}) {
-    Put(&out, m->count);
-    PutVector(&out, m->mean);
-    PutVector(&out, m->var);
-  }
-  const std::uint32_t crc = io::Crc32(out);
-  Put(&out, crc);
-  return out;
-}
-
-ClientUpdate Unpack(const std::string& bytes) {
-  if (bytes.size() < sizeof(kMagic) + 4 || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0) {
-    throw std::invalid_argument("federated message: not a model update");
-  }
-  std::uint32_t crc;
-  std::memcpy(&crc, bytes.data() + bytes.size() - 4, 4);
-  const std::string body = bytes.substr(0, bytes.size() - 4);
-  if (io::Crc32(body) != crc) throw std::invalid_argument("federated message: CRC-32 mismatch");
-  const std::string payload = body.substr(sizeof(kMagic));
-  Reader r(payload);
-  ClientUpdate u;
-  u.samples = r.Get<double>();
-  u.params.weights = r.GetVector<float>();
-  for (Moments* m : {&u.params.ego, &u.params.entities}) {
-    m->count = r.Get<double>();
-    m->mean = r.GetVector<double>();
-    m->var = r.GetVector<double>();
-  }
-  if (!r.AtEnd()) throw std::invalid_argument("federated message: trailing bytes");
-  return u;
-}
+using learning::Average;
+using learning::Pack;
+using learning::Unpack;
 
 // ---------------------------------------------------------------------------------------------
 // The rounds.
@@ -280,34 +166,36 @@ struct ClientRound {
   std::string update;                 // Pack()ed update (participants)
 };
 
+// Messages between ranks (io::ByteWriter's layout).
+constexpr const char* kMessage = "federated message";
+
 std::string Encode(const ClientRound& c) {
-  std::string out;
-  Put(&out, c.client);
-  Put<std::uint8_t>(&out, c.participated);
-  Put(&out, c.iterations);
-  Put(&out, c.samples);
-  Put(&out, c.experience_bytes);
-  Put(&out, c.local_success);
-  Put(&out, c.global_success);
-  PutVector(&out, std::vector<char>(c.update.begin(), c.update.end()));
-  return out;
+  io::ByteWriter out;
+  out.Put(c.client);
+  out.Put<std::uint8_t>(c.participated);
+  out.Put(c.iterations);
+  out.Put(c.samples);
+  out.Put(c.experience_bytes);
+  out.Put(c.local_success);
+  out.Put(c.global_success);
+  out.PutString(c.update);
+  return out.Take();
 }
 
 std::vector<ClientRound> DecodeAll(const std::vector<std::string>& per_rank) {
   std::vector<ClientRound> out;
   for (const std::string& bytes : per_rank) {
-    Reader r(bytes);
+    io::ByteReader r(bytes, kMessage);
     while (!r.AtEnd()) {
       ClientRound c;
-      c.client = r.Get<int>();
-      c.participated = r.Get<std::uint8_t>() != 0;
-      c.iterations = r.Get<int>();
-      c.samples = r.Get<std::int64_t>();
-      c.experience_bytes = r.Get<std::int64_t>();
-      c.local_success = r.Get<double>();
-      c.global_success = r.Get<double>();
-      const std::vector<char> u = r.GetVector<char>();
-      c.update.assign(u.begin(), u.end());
+      c.client = r.Get<int>("client");
+      c.participated = r.Get<std::uint8_t>("participated") != 0;
+      c.iterations = r.Get<int>("iterations");
+      c.samples = r.Get<std::int64_t>("samples");
+      c.experience_bytes = r.Get<std::int64_t>("experience_bytes");
+      c.local_success = r.Get<double>("local_success");
+      c.global_success = r.Get<double>("global_success");
+      c.update = r.GetString("update");
       out.push_back(std::move(c));
     }
   }
@@ -317,21 +205,20 @@ std::vector<ClientRound> DecodeAll(const std::vector<std::string>& per_rank) {
 
 // Files of a checkpoint, flattened to one message (name, bytes)*.
 std::string EncodeFiles(const std::vector<std::pair<std::string, std::string>>& files) {
-  std::string out;
+  io::ByteWriter out;
   for (const auto& [name, bytes] : files) {
-    PutVector(&out, std::vector<char>(name.begin(), name.end()));
-    PutVector(&out, std::vector<char>(bytes.begin(), bytes.end()));
+    out.PutString(name);
+    out.PutString(bytes);
   }
-  return out;
+  return out.Take();
 }
 
 std::vector<std::pair<std::string, std::string>> DecodeFiles(const std::string& bytes) {
   std::vector<std::pair<std::string, std::string>> out;
-  Reader r(bytes);
+  io::ByteReader r(bytes, kMessage);
   while (!r.AtEnd()) {
-    const std::vector<char> n = r.GetVector<char>();
-    const std::vector<char> b = r.GetVector<char>();
-    out.emplace_back(std::string(n.begin(), n.end()), std::string(b.begin(), b.end()));
+    std::string name = r.GetString("file name");
+    out.emplace_back(std::move(name), r.GetString("file bytes"));
   }
   return out;
 }
@@ -644,15 +531,12 @@ int RunRounds(const Federation& f, const FederationRequest& request, const ranks
     }
     const std::vector<ClientRound> validated = DecodeAll(ranks.GatherToRoot(mine));
     // Every rank sends its trainers' files; rank 0 writes the round.
-    mine.clear();
+    io::ByteWriter state;
     for (Local& l : locals) {
-      Put(&mine, l.client);
-      PutVector(&mine, [&] {
-        const std::string s = EncodeFiles(l.trainer->SaveState());
-        return std::vector<char>(s.begin(), s.end());
-      }());
+      state.Put(l.client);
+      state.PutString(EncodeFiles(l.trainer->SaveState()));
     }
-    const std::vector<std::string> states = ranks.GatherToRoot(mine);
+    const std::vector<std::string> states = ranks.GatherToRoot(state.Take());
     if (!ranks.root()) continue;
 
     learning::LocalTrainer& root_trainer = *locals.front().trainer;  // holds the global model now
@@ -684,12 +568,12 @@ int RunRounds(const Federation& f, const FederationRequest& request, const ranks
     }
     std::vector<std::pair<std::string, std::string>> files;
     for (const std::string& rank_bytes : states) {
-      Reader r(rank_bytes);
+      io::ByteReader r(rank_bytes, kMessage);
       while (!r.AtEnd()) {
-        const int slot = r.Get<int>();
-        const std::vector<char> b = r.GetVector<char>();
+        const int slot = r.Get<int>("client");
+        const std::string b = r.GetString("files");
         const std::string prefix = "clients/" + (central ? std::string("central") : clients[slot].name) + "/";
-        for (auto& [name, bytes] : DecodeFiles(std::string(b.begin(), b.end()))) {
+        for (auto& [name, bytes] : DecodeFiles(b)) {
           files.emplace_back(prefix + name, std::move(bytes));
         }
       }

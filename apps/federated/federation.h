@@ -7,6 +7,8 @@
 /// `mpirun -np K`, client c runs on rank c mod K; started directly, one process runs every
 /// client in turn, with the same bytes after every round. No torch in this header.
 
+#include "base/param_table.h"
+#include "learning/fedavg.h"
 #include "learning/trainer.h"
 
 #include <cstdint>
@@ -39,7 +41,8 @@ struct Client {
   ClientLink link;
 };
 
-enum class Weighting { kSamples, kUniform };
+using learning::ClientUpdate;
+using learning::Weighting;
 
 struct Federation {
   std::string file;                ///< the federation file, for messages
@@ -61,32 +64,12 @@ struct Federation {
   std::string held_out;            ///< scenario evaluated with the global model ("" = none)
 };
 
+/// The federation file's top-level keys and each client's keys (`vertiport params federation`).
+const std::vector<io::Param<Federation>>& FederationParams();
+const std::vector<io::Param<Client>>& ClientParams();
+
 /// Reads a federation file; paths are relative to it. Bad values throw io::ConfigError.
 Federation LoadFederation(const std::string& path);
-
-/// The normaliser statistics of the data two sets summarise together (count-weighted mean and
-/// variance, Chan et al.).
-learning::PolicyParameters::Moments Combine(const learning::PolicyParameters::Moments& a,
-                                            const learning::PolicyParameters::Moments& b);
-/// The statistics of the data `whole` summarises beyond `part` (whole = Combine(part, rest)).
-/// Zero count if whole adds nothing.
-learning::PolicyParameters::Moments Remove(const learning::PolicyParameters::Moments& whole,
-                                           const learning::PolicyParameters::Moments& part);
-
-struct ClientUpdate {
-  learning::PolicyParameters params;
-  double samples = 0.0;  ///< agent steps trained on this round
-};
-
-/// FedAvg: the weighted mean of the updates' weights (by samples, or uniform), accumulated in
-/// double in the order given; the normaliser statistics of `global` merged with what each
-/// update added to them. No update: `global` unchanged.
-learning::PolicyParameters Average(const learning::PolicyParameters& global,
-                                   const std::vector<ClientUpdate>& updates, Weighting weighting);
-
-/// The wire format of one update or global model (what the link carries and is accounted).
-std::string Pack(const ClientUpdate& update);
-ClientUpdate Unpack(const std::string& bytes);
 
 /// How a run uses the federation file.
 enum class Mode {

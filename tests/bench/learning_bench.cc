@@ -8,7 +8,6 @@
 
 #include "core/observation.h"
 #include "core/simulator.h"
-#include "learning/cpu_allocator.h"
 #include "learning/data_parallel.h"
 #include "learning/policy_inference.h"
 #include "learning/policy_net.h"
@@ -159,7 +158,6 @@ vp::learning::Rollout MakeRollout(double range, int samples) {
 constexpr int kRolloutSamples = 4096;
 
 void BM_PpoUpdate(benchmark::State& bench) {
-  vp::learning::UseCachingCpuAllocator();  // as the trainer does
   vp::learning::SetComputeThreads(1);
   vp::learning::NetConfig c;
   c.encoder = static_cast<EncoderKind>(bench.range(0));

@@ -828,10 +828,10 @@ TEST(TrainConfigTest, BadValuesAreRefusedWithFieldAndValue) {
   // The curriculum and the drawn worlds: rules across keys name the first key.
   for (const auto& [text, message] : std::vector<std::pair<std::string, std::string>>{
            {"curriculum_radius: 0.5\ncurriculum_growth: 1\n", "curriculum_growth: value 1"},
-           {"curriculum_success: 1.5\n", "curriculum_success: value 1.5"},
+           {"curriculum_success: 1.5\n", "curriculum_success: value '1.5' must be in [0, 1]"},
            {"uavs_min: 9\nuavs_max: 8\n", "uavs_min: value 9 must be in [1, uavs_max 8]"},
            {"nces_min: -1\nnces_max: 16\n", "nces_min: value -1 must be in [0, nces_max 16]"},
-           {"entropy_final_fraction: 2\n", "entropy_final_fraction: value 2"},
+           {"entropy_final_fraction: 2\n", "entropy_final_fraction: value '2' must be in [0, 1]"},
            {"schedule_steps: -5\n", "schedule_steps: value '-5' must be >= 0"},
            {"nno_presence: true\n", "nno_presence: value true needs algo nno"},
            {"max_grad_norm: 1e39\n", "max_grad_norm: value '1e39' must be > 0 and a float's range"}}) {

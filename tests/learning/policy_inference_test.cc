@@ -11,6 +11,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
+#include <cmath>
 #include <cstring>
 #include <string>
 
@@ -52,7 +55,19 @@ core::Observation Observations(double range) {
   return obs;
 }
 
-bool SameBits(const float* a, const float* b, std::size_t n) { return std::memcmp(a, b, n * sizeof(float)) == 0; }
+// The contract between the two forward passes: every output within kTolerance of the other,
+// relative to the larger magnitude (absolute below 1). They run the same float operations in
+// the same order, so on this machine they agree bit for bit; the tolerance keeps the test
+// true on other BLAS builds and CPUs, where the sgemm kernels may round otherwise.
+constexpr double kTolerance = 1e-5;
+
+bool Agree(const float* a, const float* b, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const double scale = std::max({1.0, std::abs(double(a[i])), std::abs(double(b[i]))});
+    if (!(std::abs(double(a[i]) - double(b[i])) <= kTolerance * scale)) return false;
+  }
+  return true;
+}
 
 struct Case {
   std::string name;
@@ -84,7 +99,7 @@ PolicyNet TrainedLikeNet(const Case& c, std::uint64_t seed, const core::Observat
   return net;
 }
 
-TEST_P(PolicyInferenceTest, SameBitsAsTheLibTorchForward) {
+TEST_P(PolicyInferenceTest, AgreesWithTheLibTorchForward) {
   const Case& c = GetParam();
   torch::NoGradGuard no_grad;
   const core::Observation obs = Observations(kRange);
@@ -104,8 +119,8 @@ TEST_P(PolicyInferenceTest, SameBitsAsTheLibTorchForward) {
       fast.Forward(obs, rows, &mean, &value);
       ASSERT_EQ(mean.size(), std::size_t(3 * n));
       ASSERT_EQ(value.size(), std::size_t(n));
-      EXPECT_TRUE(SameBits(mean.data(), mc.data_ptr<float>(), 3 * n)) << c.name << " rows " << n << " from " << start;
-      EXPECT_TRUE(SameBits(value.data(), vc.data_ptr<float>(), n)) << c.name << " rows " << n << " from " << start;
+      EXPECT_TRUE(Agree(mean.data(), mc.data_ptr<float>(), 3 * n)) << c.name << " rows " << n << " from " << start;
+      EXPECT_TRUE(Agree(value.data(), vc.data_ptr<float>(), n)) << c.name << " rows " << n << " from " << start;
       ++compared;
     }
   }
@@ -121,8 +136,8 @@ std::vector<torch::Tensor> LossGradients(PolicyNet& net, const torch::Tensor& me
                                /*create_graph=*/false, /*allow_unused=*/true);
 }
 
-// Training's forward from built inputs: the same outputs and the same gradients, bit for bit.
-TEST_P(PolicyInferenceTest, BuiltInputsGiveTheSameOutputsAndGradients) {
+// Training's forward from built inputs: the same outputs and gradients, within the tolerance.
+TEST_P(PolicyInferenceTest, BuiltInputsGiveTheSameOutputsAndGradientsWithinTheTolerance) {
   const core::Observation obs = Observations(kRange);
   PolicyNet net = TrainedLikeNet(GetParam(), 11, obs);
   const PolicyInputBuilder builder(net);
@@ -139,14 +154,14 @@ TEST_P(PolicyInferenceTest, BuiltInputsGiveTheSameOutputsAndGradients) {
     const std::vector<torch::Tensor> g1 = LossGradients(net, m1, v1);
     ASSERT_EQ(m1.sizes(), m0.sizes());
     ASSERT_EQ(v1.sizes(), v0.sizes());
-    EXPECT_TRUE(SameBits(m1.contiguous().data_ptr<float>(), m0.contiguous().data_ptr<float>(), 3 * n)) << n;
-    EXPECT_TRUE(SameBits(v1.contiguous().data_ptr<float>(), v0.contiguous().data_ptr<float>(), n)) << n;
+    EXPECT_TRUE(Agree(m1.contiguous().data_ptr<float>(), m0.contiguous().data_ptr<float>(), 3 * n)) << n;
+    EXPECT_TRUE(Agree(v1.contiguous().data_ptr<float>(), v0.contiguous().data_ptr<float>(), n)) << n;
     ASSERT_EQ(g1.size(), g0.size());
     for (std::size_t i = 0; i < g0.size(); ++i) {
       ASSERT_EQ(g0[i].defined(), g1[i].defined()) << "parameter " << i;
       if (!g0[i].defined()) continue;
       const torch::Tensor a = g0[i].contiguous(), b = g1[i].contiguous();
-      EXPECT_TRUE(SameBits(a.data_ptr<float>(), b.data_ptr<float>(), a.numel())) << "parameter " << i << ", " << n << " rows";
+      EXPECT_TRUE(Agree(a.data_ptr<float>(), b.data_ptr<float>(), a.numel())) << "parameter " << i << ", " << n << " rows";
       if (n >= 17) {
         EXPECT_GT(a.abs().sum().item<double>(), 0.0) << "parameter " << i << " has no gradient";
       }
@@ -210,15 +225,15 @@ TEST(PolicyInferenceEmptyTest, AnAgentWithoutEntities) {
     PolicyInference fast(net);
     std::vector<float> mean, value;
     fast.Forward(obs, {0}, &mean, &value);
-    EXPECT_TRUE(SameBits(mean.data(), m.contiguous().data_ptr<float>(), 3)) << ToString(kind);
-    EXPECT_TRUE(SameBits(value.data(), v.contiguous().data_ptr<float>(), 1)) << ToString(kind);
+    EXPECT_TRUE(Agree(mean.data(), m.contiguous().data_ptr<float>(), 3)) << ToString(kind);
+    EXPECT_TRUE(Agree(value.data(), v.contiguous().data_ptr<float>(), 1)) << ToString(kind);
     // Training's forward from built inputs, with no entity at all in the batch: the same
     // outputs and gradients (a DeepSet's encoder gets none).
     PolicyInputs inputs;
     PolicyInputBuilder(net).Build(obs, {0}, &inputs);
     const auto [m1, v1] = net->Forward(inputs);
-    EXPECT_TRUE(SameBits(m1.contiguous().data_ptr<float>(), m.contiguous().data_ptr<float>(), 3)) << ToString(kind);
-    EXPECT_TRUE(SameBits(v1.contiguous().data_ptr<float>(), v.contiguous().data_ptr<float>(), 1)) << ToString(kind);
+    EXPECT_TRUE(Agree(m1.contiguous().data_ptr<float>(), m.contiguous().data_ptr<float>(), 3)) << ToString(kind);
+    EXPECT_TRUE(Agree(v1.contiguous().data_ptr<float>(), v.contiguous().data_ptr<float>(), 1)) << ToString(kind);
     torch::AutoGradMode grad_mode(true);
     const auto [m2, v2] = net->Forward(MakeBatch(obs));
     const std::vector<torch::Tensor> g0 = LossGradients(net, m2, v2);
@@ -229,7 +244,7 @@ TEST(PolicyInferenceEmptyTest, AnAgentWithoutEntities) {
       ASSERT_EQ(g0[i].defined(), g1[i].defined()) << ToString(kind) << " parameter " << i;
       if (!g0[i].defined()) continue;
       const torch::Tensor a = g0[i].contiguous(), b = g1[i].contiguous();
-      EXPECT_TRUE(SameBits(a.data_ptr<float>(), b.data_ptr<float>(), a.numel())) << ToString(kind) << " parameter " << i;
+      EXPECT_TRUE(Agree(a.data_ptr<float>(), b.data_ptr<float>(), a.numel())) << ToString(kind) << " parameter " << i;
     }
   }
 }

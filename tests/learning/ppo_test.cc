@@ -3,12 +3,10 @@
 // split over threads (data_parallel.h).
 
 #include "base/rng.h"
-#include "learning/cpu_allocator.h"
 #include "learning/data_parallel.h"
 #include "learning/policy_net.h"
 #include "learning/ppo.h"
 
-#include <c10/core/CPUAllocator.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -97,16 +95,6 @@ TEST(AppendRolloutTest, ChainsAndEntitiesFollowTheirSamples) {
   EXPECT_EQ(all.actions.size(), 12u);
 }
 
-TEST(RewardScalingTest, RunningMomentsMergeLikeOneBatch) {
-  RunningMoments split, whole;
-  split.Add({1, 2, 3});
-  split.Add({10, 20});
-  whole.Add({1, 2, 3, 10, 20});
-  EXPECT_NEAR(split.mean, whole.mean, 1e-9);
-  EXPECT_NEAR(split.var, whole.var, 1e-9);
-  EXPECT_NEAR(split.count, whole.count, 1e-12);
-}
-
 TEST(RewardScalingTest, RewardsAreDividedByTheSpreadOfTheDiscountedReturn) {
   // Samples A0, B0, A1 (A's chain 0 -> 2), rewards 1, 4, 2, gamma 0.5: returns 1, 4, 2 + 0.5.
   // Batch mean 2.5, variance 1.5, merged with the prior (mean 0, var 1, count 1e-4):
@@ -114,7 +102,7 @@ TEST(RewardScalingTest, RewardsAreDividedByTheSpreadOfTheDiscountedReturn) {
   Rollout r;
   r.reward = {1, 4, 2};
   r.next = {2, -1, -1};
-  RunningMoments m;
+  io::Moments m = kInitialReturnMoments;
   ScaleRewardsByReturnSpread(0.5, 1.0, &m, &r);
   const double var = (1e-4 + 4.5 + 6.25 * 1e-4 * 3.0 / 3.0001) / 3.0001;
   const double scale = 1.0 / std::sqrt(var + 1e-8);
@@ -330,7 +318,7 @@ const torch::optim::AdamParamState* AdamState(torch::optim::Adam& opt, const tor
 }
 
 struct StepCase {
-  int threads, shards;
+  int shards;
   double weight_decay;       // non-zero: the library's own step (StepOptimiser's fallback)
   bool strided_gradients;    // shard gradients as non-contiguous views
 };
@@ -340,11 +328,9 @@ struct StepCase {
 // large enough to be clipped; from step 2 on parameter 1 gets no gradient from any shard (an
 // unused parameter), and parameter 2 never gets one (no Adam state).
 void ExpectLibraryBits(const StepCase& t) {
-  SCOPED_TRACE(testing::Message() << "threads " << t.threads << ", shards " << t.shards << ", weight decay "
+  SCOPED_TRACE(testing::Message() << "shards " << t.shards << ", weight decay "
                                   << t.weight_decay << ", strided " << t.strided_gradients);
   NetConfig c;
-  // Widths whose parameters are not all multiples of 8 elements: the fused pass's scalar tail
-  // runs (also on the 10-, 3- and 1-element parameters).
   c.hidden1 = 21;
   c.hidden2 = 40;
   torch::manual_seed(11);
@@ -380,7 +366,7 @@ void ExpectLibraryBits(const StepCase& t) {
     }
     const double norm_r = torch::nn::utils::clip_grad_norm_(pr, 0.5);
     opt_r.step();
-    const double norm_s = StepOptimiser(opt_s, ps, grads, 0.5, t.threads);
+    const double norm_s = StepOptimiser(opt_s, ps, grads, 0.5);
     EXPECT_EQ(norm_r, norm_s) << "step " << step;
     if (step == 0) {
       EXPECT_GT(norm_r, 0.5);  // clipped
@@ -404,29 +390,11 @@ void ExpectLibraryBits(const StepCase& t) {
   }
 }
 
-// Random norms over many magnitudes, and the edges: each coefficient as the library's ops
-// give it on a 0-dim float tensor.
-TEST(ParameterStepsTest, TheClipCoefficientIsTheLibrarys) {
-  core::Rng rng(17);
-  std::vector<float> totals = {0.0f, 1e-7f, 0.5f, 0.4999999f, 0.5000001f, 1e30f,
-                               std::numeric_limits<float>::infinity(), std::numeric_limits<float>::quiet_NaN()};
-  for (int i = 0; i < 20000; ++i) totals.push_back(static_cast<float>(std::exp(rng.Uniform() * 30.0 - 15.0)));
-  for (const double max_norm : {0.5, 0.1, 1.0, 10.0 / 3.0}) {
-    for (const float total : totals) {
-      const torch::Tensor t = torch::full({}, total, torch::kFloat);
-      const float library = torch::clamp(max_norm / (t + 1e-6), c10::nullopt, 1.0).item<float>();
-      const float ours = ClipCoefficient(total, max_norm);
-      ASSERT_EQ(std::memcmp(&library, &ours, sizeof(float)), 0)
-          << "total " << total << ", max_norm " << max_norm << ": " << library << " against " << ours;
-    }
-  }
-}
-
-TEST(ParameterStepsTest, SplitOverThreadsTheSameBitsAsTheLibrary) {
-  ExpectLibraryBits({/*threads=*/2, /*shards=*/3, /*weight_decay=*/0.0, /*strided_gradients=*/false});
-  ExpectLibraryBits({1, 1, 0.0, false});
-  ExpectLibraryBits({2, 2, 0.0, true});
-  ExpectLibraryBits({2, 2, 0.01, false});
+TEST(ParameterStepsTest, ShardGradientsSummedInOrderThenTheLibrarysStep) {
+  ExpectLibraryBits({/*shards=*/3, /*weight_decay=*/0.0, /*strided_gradients=*/false});
+  ExpectLibraryBits({1, 0.0, false});
+  ExpectLibraryBits({2, 0.0, true});
+  ExpectLibraryBits({2, 0.01, false});
 }
 
 TEST(ParameterStepsTest, RefusesAnOptimiserOverOtherParameters) {
@@ -437,68 +405,6 @@ TEST(ParameterStepsTest, RefusesAnOptimiserOverOtherParameters) {
   std::vector<std::vector<torch::Tensor>> grads(1);
   for (const auto& p : all) grads[0].push_back(torch::zeros_like(p));
   EXPECT_THROW(StepOptimiser(critic_opt, all, grads, 0.5), std::logic_error);
-}
-
-TEST(CachingCpuAllocatorTest, SizeClassesHoldTheirBlocks) {
-  // Every size up to 64 kB, then around each class boundary up to the largest class.
-  for (std::size_t n = 1; n <= 65536; ++n) {
-    const int c = detail::SizeClass(n);
-    ASSERT_GE(c, 0) << n;
-    ASSERT_GE(detail::SizeClassBytes(c), n) << n;
-    if (c > 0) {
-      ASSERT_LT(detail::SizeClassBytes(c - 1), n) << n << ": not the smallest class";
-    }
-  }
-  int last = 0;
-  for (int c = 1; detail::SizeClass(detail::SizeClassBytes(c)) == c; ++c) {
-    const std::size_t bytes = detail::SizeClassBytes(c);
-    EXPECT_EQ(detail::SizeClass(bytes + 1), c + 1 < detail::kSizeClasses ? c + 1 : -1) << bytes;
-    EXPECT_LE(bytes - detail::SizeClassBytes(c - 1), bytes / 5) << "at most a fifth unused";
-    last = c;
-  }
-  EXPECT_EQ(last, detail::kSizeClasses - 1);
-  EXPECT_EQ(detail::SizeClass(std::size_t(1) << 40), -1);
-}
-
-TEST(CachingCpuAllocatorTest, ReusesFreedBlocksOnTheirThread) {
-  if (!UseCachingCpuAllocator()) GTEST_SKIP() << "not used with AddressSanitizer";
-  // Aligned and usable at every size, the last one above the largest class (not cached).
-  EXPECT_EQ(detail::SizeClass(std::size_t(4) * (15 << 20)), -1);
-  for (std::int64_t n : {0, 1, 63, 1000, 1 << 20, 15 << 20}) {
-    torch::Tensor t = torch::full({n}, 2.0f);
-    EXPECT_EQ(reinterpret_cast<std::uintptr_t>(t.data_ptr()) % 64, 0u) << n;
-    EXPECT_EQ(t.sum().item<double>(), 2.0 * n);
-  }
-  const void* freed;
-  {
-    torch::Tensor t = torch::empty({1000});
-    freed = t.data_ptr();
-  }
-  EXPECT_EQ(torch::empty({990}).data_ptr(), freed) << "the same class, handed out again";
-  // A block taken here and freed on another thread comes back here.
-  torch::Tensor t = torch::empty({5000});
-  const void* moved = t.data_ptr();
-  std::thread([t = std::move(t)]() mutable { t = torch::Tensor(); }).join();
-  EXPECT_EQ(torch::zeros({5000}).data_ptr(), moved);
-  EXPECT_EQ(torch::zeros({5000}).sum().item<double>(), 0.0);
-}
-
-TEST(CachingCpuAllocatorTest, RawBlocksAndBlocksOfEndedThreads) {
-  if (!UseCachingCpuAllocator()) GTEST_SKIP() << "not used with AddressSanitizer";
-  // c10's raw interface (oneDNN's scratch buffers) needs the data pointer as context.
-  c10::Allocator* allocator = c10::GetCPUAllocator();
-  void* raw = allocator->raw_allocate(1000);
-  ASSERT_NE(raw, nullptr);
-  std::memset(raw, 1, 1000);
-  allocator->raw_deallocate(raw);
-  // A block whose thread has ended is freed to the system, not to the ended thread's cache.
-  torch::Tensor orphan;
-  std::thread([&] {
-    orphan = torch::full({3000}, 1.0f);
-    torch::Tensor kept = torch::empty({3000});  // cached on this thread, given back as it ends
-  }).join();
-  EXPECT_EQ(orphan.sum().item<double>(), 3000.0);
-  orphan = torch::Tensor();
 }
 
 }  // namespace

@@ -128,6 +128,26 @@ TEST_P(TrainingResumeTest, ResumeAfterCloningDaggerAndPpoEqualsAnUninterruptedRu
   for (const auto& p : ba) EXPECT_TRUE(torch::equal(p.value(), bb[p.key()])) << p.key();
   EXPECT_EQ(CurveWithoutWallTime(first.out_dir + "/learning_curve.csv"),
             CurveWithoutWallTime(straight.out_dir + "/learning_curve.csv"));
+
+  // The determinism contract: the same binary, config, seed and thread count give the same
+  // bytes; another seed gives other ones.
+  auto bytes = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+  };
+  TrainRequest again = straight;
+  again.out_dir = (dir / "again").string();
+  Train(config, again);
+  EXPECT_EQ(bytes(again.out_dir + "/policy.pt"), bytes(straight.out_dir + "/policy.pt"));
+  EXPECT_EQ(CurveWithoutWallTime(again.out_dir + "/learning_curve.csv"),
+            CurveWithoutWallTime(straight.out_dir + "/learning_curve.csv"));
+  TrainRequest other = straight;
+  other.seed = 4;
+  other.out_dir = (dir / "other").string();
+  Train(config, other);
+  EXPECT_NE(bytes(other.out_dir + "/policy.pt"), bytes(straight.out_dir + "/policy.pt"));
   fs::remove_all(dir);
 }
 

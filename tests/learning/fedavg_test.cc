@@ -2,17 +2,19 @@
 // the normaliser statistics merged as if one process had seen every client's data, and the
 // update's wire format.
 
-#include "apps/federated/federation.h"
+#include "learning/fedavg.h"
+
+#include "base/config_reader.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <vector>
 
-namespace vp::federated {
+namespace vp::learning {
 namespace {
 
-using Moments = learning::PolicyParameters::Moments;
+using Moments = PolicyParameters::Moments;
 
 // Population mean and variance of each column of `rows`.
 Moments MomentsOf(const std::vector<std::vector<double>>& rows) {
@@ -30,8 +32,8 @@ Moments MomentsOf(const std::vector<std::vector<double>>& rows) {
   return m;
 }
 
-learning::PolicyParameters Params(std::vector<float> weights, const Moments& m) {
-  learning::PolicyParameters p;
+PolicyParameters Params(std::vector<float> weights, const Moments& m) {
+  PolicyParameters p;
   p.weights = std::move(weights);
   p.ego = m;
   p.entities = m;
@@ -40,9 +42,9 @@ learning::PolicyParameters Params(std::vector<float> weights, const Moments& m) 
 
 TEST(FedAvgTest, AveragingIdenticalModelsChangesNothing) {
   const Moments m = MomentsOf({{1.0, 2.0}, {3.0, -1.0}});
-  const learning::PolicyParameters p = Params({0.1f, -2.5f, 3.0e-7f, 1234.5f}, m);
+  const PolicyParameters p = Params({0.1f, -2.5f, 3.0e-7f, 1234.5f}, m);
   for (Weighting w : {Weighting::kSamples, Weighting::kUniform}) {
-    const learning::PolicyParameters out = Average(p, {{p, 3.0}, {p, 7.0}, {p, 11.0}}, w);
+    const PolicyParameters out = Average(p, {{p, 3.0}, {p, 7.0}, {p, 11.0}}, w);
     EXPECT_EQ(out.weights, p.weights);  // bit for bit
     EXPECT_EQ(out.ego.mean, m.mean);
     EXPECT_EQ(out.ego.var, m.var);
@@ -52,8 +54,8 @@ TEST(FedAvgTest, AveragingIdenticalModelsChangesNothing) {
 
 TEST(FedAvgTest, WeightedAverageOfTwoKnownSetsIsExact) {
   const Moments m = MomentsOf({{0.0}});
-  const learning::PolicyParameters global = Params({0.f, 0.f, 0.f}, m);
-  const learning::PolicyParameters a = Params({1.f, 2.f, 3.f}, m), b = Params({5.f, 6.f, 7.f}, m);
+  const PolicyParameters global = Params({0.f, 0.f, 0.f}, m);
+  const PolicyParameters a = Params({1.f, 2.f, 3.f}, m), b = Params({5.f, 6.f, 7.f}, m);
   // By samples 1 : 3, (1 * a + 3 * b) / 4 = {4, 5, 6}; uniform, (a + b) / 2 = {3, 4, 5}.
   EXPECT_EQ(Average(global, {{a, 1.0}, {b, 3.0}}, Weighting::kSamples).weights, (std::vector<float>{4.f, 5.f, 6.f}));
   EXPECT_EQ(Average(global, {{a, 1.0}, {b, 3.0}}, Weighting::kUniform).weights, (std::vector<float>{3.f, 4.f, 5.f}));
@@ -70,9 +72,9 @@ TEST(FedAvgTest, NormaliserStatisticsMergeAsOneDataset) {
     x.insert(x.end(), y.begin(), y.end());
     return x;
   };
-  const learning::PolicyParameters global = Params({0.f}, MomentsOf(g));
-  const learning::PolicyParameters c1 = Params({0.f}, MomentsOf(join(g, a)));
-  const learning::PolicyParameters c2 = Params({0.f}, MomentsOf(join(g, b)));
+  const PolicyParameters global = Params({0.f}, MomentsOf(g));
+  const PolicyParameters c1 = Params({0.f}, MomentsOf(join(g, a)));
+  const PolicyParameters c2 = Params({0.f}, MomentsOf(join(g, b)));
   const Moments expected = MomentsOf(join(join(g, a), b));
   const Moments merged = Average(global, {{c1, 2.0}, {c2, 4.0}}, Weighting::kSamples).ego;
   EXPECT_EQ(merged.count, 9.0);
@@ -104,9 +106,9 @@ TEST(FedAvgTest, UpdatesRoundTripAndCorruptionIsDetected) {
   EXPECT_EQ(back.params.entities.var, u.params.entities.var);
   std::string flipped = bytes;
   flipped[20] ^= 0x01;
-  EXPECT_THROW(Unpack(flipped), std::invalid_argument);
-  EXPECT_THROW(Unpack(bytes.substr(0, bytes.size() - 9)), std::invalid_argument);
+  EXPECT_THROW(Unpack(flipped), io::ConfigError);
+  EXPECT_THROW(Unpack(bytes.substr(0, bytes.size() - 9)), io::ConfigError);
 }
 
 }  // namespace
-}  // namespace vp::federated
+}  // namespace vp::learning
