@@ -5,12 +5,12 @@
 #include "base/atomic_file.h"
 #include "base/config_reader.h"
 #include "base/format.h"
+#include "core/run_directory.h"
 
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -18,16 +18,7 @@
 namespace vp::apps {
 namespace {
 
-nlohmann::json ReadSummary(const std::string& dir) {
-  const std::string path = dir + "/summary.json";
-  std::ifstream in(path);
-  if (!in) throw io::ConfigError(path + ": cannot open (not a `vertiport run` output directory?)");
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw io::ConfigError(path + ": malformed JSON (" + e.what() + ")");
-  }
-}
+nlohmann::json ReadSummary(const std::string& dir) { return core::ReadSummaryFile(dir); }
 
 std::string Pct(const nlohmann::json& rate) {
   return io::Format("%.1f [%.1f, %.1f]", 100.0 * rate.at("rate").get<double>(),

@@ -5,8 +5,8 @@
 #include "apps/controller_factory.h"
 #include "base/atomic_file.h"
 #include "base/config_reader.h"
-#include "base/format.h"
 #include "core/metrics.h"
+#include "core/run_directory.h"
 #include "core/runner.h"
 #include "core/trajectory_recorder.h"
 #include "planners/ompl_config.h"
@@ -19,7 +19,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -37,38 +36,6 @@ struct RunArgs {
   std::string out;
   bool record = false;
   bool force = false;
-};
-
-std::string Outcome(const core::MissionRecord& m) {
-  if (m.outcome == core::UavStatus::kCollided) return std::string("collision:") + core::ToString(m.collision);
-  return core::ToString(m.outcome);
-}
-
-std::string Partner(const core::Model& model, const core::MissionRecord& m) {
-  if (m.outcome != core::UavStatus::kCollided) return "";
-  if (m.collision == core::CollisionKind::kStructure) return model.structure().components()[m.partner].name;
-  return std::string(m.collision == core::CollisionKind::kUav ? "uav" : "nce") + std::to_string(m.partner);
-}
-
-/// episodes.csv, one row per UAV mission, written as episodes finish.
-class EpisodesCsv {
- public:
-  EpisodesCsv(const std::string& path, const core::Model& model) : file_(path), model_(model) {
-    file_.stream() << "episode,uav,mission,outcome,collision_partner,arrival_time_s,"
-                      "boundary_exits,min_clearance_m,reward\n";
-  }
-  void Write(const core::MissionRecord& m) {
-    std::ostream& out = file_.stream();
-    out << m.episode << ',' << m.uav << ',' << core::ToString(m.type) << ',' << Outcome(m) << ','
-        << Partner(model_, m) << ',';
-    if (m.arrival_time_s >= 0) out << io::Format("%.1f", m.arrival_time_s);
-    out << io::Format(",%d,%.6f,%.1f\n", m.boundary_exits, m.min_clearance_m, m.reward);
-  }
-  void Commit() { file_.Commit(); }
-
- private:
-  io::AtomicFile file_;
-  const core::Model& model_;
 };
 
 class ProgressBar {
@@ -114,7 +81,7 @@ int Run(const RunArgs& args) {
 
   std::unique_ptr<core::TrajectoryRecorder> recorder;
   if (args.record) {
-    const std::string dir = staging + "/trajectories";
+    const std::string dir = core::TrajectoriesDir(staging);
     io::EnsureWritableDirectory(dir);
     recorder = std::make_unique<core::TrajectoryRecorder>(dir, model.config().name, controller->name());
     recorder->set_controller(controller.get());  // the safety layer marks its interventions
@@ -122,7 +89,7 @@ int Run(const RunArgs& args) {
 
   // Mission records are streamed into episodes.csv and the summary's accumulator as episodes
   // finish, so memory stays bounded however many episodes are flown.
-  EpisodesCsv csv(staging + "/episodes.csv", model);
+  core::EpisodesCsvWriter csv(staging, model);
   core::SummaryAccumulator accumulator;
   core::RunOptions options;
   options.episodes = args.episodes;
@@ -141,37 +108,16 @@ int Run(const RunArgs& args) {
       [&progress](std::int64_t d, std::int64_t t) { progress(d, t); });
 
   const core::RunSummary summary = accumulator.Summary();
-  nlohmann::json j;
-  j["controller"] = controller->name();
-  j["safety"] = args.safety.layer;
+  core::RunSettings settings;
+  settings.scenario_file = args.scenario;
+  settings.safety = args.safety.layer;
   const std::optional<safety::SafetyConfig> safety_config = safety::ParseSafetySpec(args.safety.layer);
-  j["safety_params"] = safety_config ? safety::SafetyParamsJson(*safety_config) : nlohmann::json();
-  j["information"] = controller->Information(model);
-  j["scenario"] = model.config().name;
-  j["scenario_file"] = args.scenario;
-  j["scenario_params"] = core::ScenarioParamsJson(model.config());
-  j["sensing_range_m"] = SensingRanges(model, *controller);
-  j["seed"] = options.seed;
-  j["episodes"] = args.episodes;
-  // The scenario's edge link and where the controller runs, i.e. what the link delays for it.
-  const core::LinkConfig& link = model.config().link;
-  j["link"] = {{"latency_ms", link.latency_ms},
-               {"jitter_ms", link.jitter_ms},
-               {"loss", link.loss},
-               {"placement", core::ToString(controller->placement())}};
-  core::WriteSummaryJson(summary, run, &j);
-  core::WriteStructureBreakdown(model, accumulator, &j["structure_collisions_by_component"]);
-  core::WritePadBreakdown(model, accumulator, &j["missions_by_pad"]);
-  nlohmann::json stats = nlohmann::json::object();
-  controller->WriteStats(&stats);
-  if (stats.contains("safety_stats")) {
-    j["safety_stats"] = stats["safety_stats"];
-    stats.erase("safety_stats");
-  }
-  j["controller_stats"] = stats;
-
+  if (safety_config) settings.safety_params = safety::SafetyParamsJson(*safety_config);
+  settings.sensing_range_m = SensingRanges(model, *controller);
+  settings.seed = options.seed;
+  settings.episodes = args.episodes;
   csv.Commit();
-  io::WriteFileAtomically(staging + "/summary.json", j.dump(2) + "\n");
+  core::WriteSummaryFile(staging, core::RunSummaryJson(model, *controller, settings, accumulator, run));
   out_dir.Commit();
   std::cout << core::FormatSummaryTable(
       summary, run,

@@ -11,6 +11,7 @@
 #include "apps/command.h"
 #include "base/atomic_file.h"
 #include "base/config_reader.h"
+#include "core/run_directory.h"
 
 #include <nlohmann/json.hpp>
 
@@ -46,15 +47,6 @@ std::string ReadWholeFile(const std::string& path, const std::string& what) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
-}
-
-json ReadJsonFile(const std::string& path, const std::string& what) {
-  const std::string text = ReadWholeFile(path, what);
-  try {
-    return json::parse(text);
-  } catch (const json::exception& e) {
-    throw io::ConfigError(path + ": malformed JSON (" + e.what() + ")");
-  }
 }
 
 // Where the bundle is looked for when --viewer is not given: beside the binary (the build tree,
@@ -93,42 +85,14 @@ std::string LoadViewer(const std::string& option) {
                         "or pass --viewer FILE");
 }
 
-std::vector<std::string> SplitCsvLine(const std::string& line) {
-  std::vector<std::string> cells;
-  std::string cell;
-  std::istringstream in(line);
-  while (std::getline(in, cell, ',')) cells.push_back(cell);
-  if (!line.empty() && line.back() == ',') cells.emplace_back();
-  return cells;
-}
-
 // episodes.csv as arrays [episode, uav, mission, outcome, partner, arrival_s|null, boundary_exits,
 // min_clearance_m, reward] (the header names the columns for the page).
-json ReadEpisodesCsv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw io::ConfigError(path + ": cannot open (a `vertiport run` directory has episodes.csv)");
-  std::string line;
-  std::getline(in, line);
-  const std::string expected =
-      "episode,uav,mission,outcome,collision_partner,arrival_time_s,boundary_exits,min_clearance_m,reward";
-  if (line != expected) throw io::ConfigError(path + ": line 1: header is not `" + expected + "`");
+json EpisodesJson(const std::string& dir) {
   json rows = json::array();
-  int number = 1;
-  while (std::getline(in, line)) {
-    ++number;
-    if (line.empty()) continue;
-    const std::vector<std::string> c = SplitCsvLine(line);
-    if (c.size() != 9) {
-      throw io::ConfigError(path + ": line " + std::to_string(number) + ": expected 9 fields, got " +
-                            std::to_string(c.size()));
-    }
-    try {
-      rows.push_back({std::stoll(c[0]), std::stoi(c[1]), c[2], c[3], c[4],
-                      c[5].empty() ? json(nullptr) : json(std::stod(c[5])), std::stoi(c[6]),
-                      std::stod(c[7]), std::stod(c[8])});
-    } catch (const std::exception&) {
-      throw io::ConfigError(path + ": line " + std::to_string(number) + ": not a number where one is expected");
-    }
+  for (const core::EpisodeRow& r : core::ReadEpisodesCsv(dir)) {
+    rows.push_back({r.episode, r.uav, r.mission, r.outcome, r.collision_partner,
+                    r.arrival_time_s ? json(*r.arrival_time_s) : json(nullptr), r.boundary_exits,
+                    r.min_clearance_m, r.reward});
   }
   return rows;
 }
@@ -155,111 +119,64 @@ bool Differs(const json& a, const json& b) {
 // the safety layer's interventions: [t, uav, fallback 0|1, path, |a_cmd - a_nominal| m/s^2]
 // for every UAV record with a "safety" object (the layer changed the inner controller's command).
 json CompactEpisode(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw io::ConfigError(path + ": cannot open");
-  std::string line;
-  int number = 0;
   json header;
   json uav_p = json::array(), nce_p = json::array(), statuses = json::array(), events = json::array(),
-       clipped = json::array(), interventions = json::array(), times = json::array();
+       clipped = json::array(), interventions = json::array();
   std::vector<std::string> last_status;
-  std::size_t n_uav = 0, n_nce = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    if (line.empty()) continue;
-    const std::string where = path + ": line " + std::to_string(number);
-    json r;
-    try {
-      r = json::parse(line);
-    } catch (const json::exception& e) {
-      throw io::ConfigError(where + ": malformed JSON (" + e.what() + ")");
+  std::size_t n_uav = 0, n_nce = 0, records = 0;
+  auto on_header = [&](const json& r) {
+    header = r;
+    n_uav = r["missions"].size();
+    last_status.assign(n_uav, "active");
+  };
+  auto on_record = [&](const json& r, const std::string& where) {
+    const json& uavs = r.at("uavs");
+    const json& nces = r.at("nces");
+    if (uavs.size() != n_uav) {
+      throw io::ConfigError(where + ": uavs: " + std::to_string(uavs.size()) + " UAVs, the header has " +
+                            std::to_string(n_uav));
     }
-    try {
-      if (header.is_null()) {
-        if (!r.value("header", false)) throw io::ConfigError(where + ": header: first record is not a header");
-        for (const char* key : {"components", "missions", "dt", "uav_radius", "nce_radius", "airspace"}) {
-          if (!r.contains(key)) throw io::ConfigError(where + ": " + key + ": missing in the header");
+    if (records == 0) n_nce = nces.size();
+    if (nces.size() != n_nce) throw io::ConfigError(where + ": nces: count changes within the episode");
+    const long long t = r.at("t").get<long long>();
+    ++records;
+    for (std::size_t i = 0; i < n_uav; ++i) {
+      const json& u = uavs[i];
+      AppendVec(u.at("p"), where + ": uavs[" + std::to_string(i) + "].p", &uav_p);
+      const std::string s = u.at("status").get<std::string>();
+      if (s != last_status[i]) {
+        statuses.push_back({t, i, s});
+        last_status[i] = s;
+      }
+      if (u.contains("a") && u.contains("a_cmd") && Differs(u["a"], u["a_cmd"])) clipped.push_back({t, i});
+      if (u.contains("safety")) {
+        const std::string at = where + ": uavs[" + std::to_string(i) + "].safety";
+        const json& sf = u["safety"];
+        if (!sf.is_object() || !sf.contains("path") || !sf["path"].is_string() || !sf.contains("fallback") ||
+            !sf["fallback"].is_boolean() || !sf.contains("a_nominal")) {
+          throw io::ConfigError(at + ": expected {\"a_nominal\": [x, y, z], \"path\": string, \"fallback\": bool}");
         }
-        header = r;
-        n_uav = r["missions"].size();
-        last_status.assign(n_uav, "active");
-        continue;
+        json checked;  // both vectors validated; the change from the unrounded values
+        AppendVec(sf["a_nominal"], at + ".a_nominal", &checked);
+        AppendVec(u.at("a_cmd"), where + ": uavs[" + std::to_string(i) + "].a_cmd", &checked);
+        const json &nominal = sf["a_nominal"], &command = u["a_cmd"];
+        const double change = std::hypot(command[0].get<double>() - nominal[0].get<double>(),
+                                         command[1].get<double>() - nominal[1].get<double>(),
+                                         command[2].get<double>() - nominal[2].get<double>());
+        interventions.push_back({t, i, sf["fallback"].get<bool>() ? 1 : 0, sf["path"], Round4(change)});
       }
-      const json& uavs = r.at("uavs");
-      const json& nces = r.at("nces");
-      if (uavs.size() != n_uav) {
-        throw io::ConfigError(where + ": uavs: " + std::to_string(uavs.size()) + " UAVs, the header has " +
-                              std::to_string(n_uav));
-      }
-      if (times.empty()) n_nce = nces.size();
-      if (nces.size() != n_nce) throw io::ConfigError(where + ": nces: count changes within the episode");
-      const long long t = r.at("t").get<long long>();
-      times.push_back(t);
-      for (std::size_t i = 0; i < n_uav; ++i) {
-        const json& u = uavs[i];
-        AppendVec(u.at("p"), where + ": uavs[" + std::to_string(i) + "].p", &uav_p);
-        const std::string s = u.at("status").get<std::string>();
-        if (s != last_status[i]) {
-          statuses.push_back({t, i, s});
-          last_status[i] = s;
-        }
-        if (u.contains("a") && u.contains("a_cmd") && Differs(u["a"], u["a_cmd"])) clipped.push_back({t, i});
-        if (u.contains("safety")) {
-          const std::string at = where + ": uavs[" + std::to_string(i) + "].safety";
-          const json& sf = u["safety"];
-          if (!sf.is_object() || !sf.contains("path") || !sf["path"].is_string() || !sf.contains("fallback") ||
-              !sf["fallback"].is_boolean() || !sf.contains("a_nominal")) {
-            throw io::ConfigError(at + ": expected {\"a_nominal\": [x, y, z], \"path\": string, \"fallback\": bool}");
-          }
-          json checked;  // both vectors validated; the change from the unrounded values
-          AppendVec(sf["a_nominal"], at + ".a_nominal", &checked);
-          AppendVec(u.at("a_cmd"), where + ": uavs[" + std::to_string(i) + "].a_cmd", &checked);
-          const json &nominal = sf["a_nominal"], &command = u["a_cmd"];
-          const double change = std::hypot(command[0].get<double>() - nominal[0].get<double>(),
-                                           command[1].get<double>() - nominal[1].get<double>(),
-                                           command[2].get<double>() - nominal[2].get<double>());
-          interventions.push_back({t, i, sf["fallback"].get<bool>() ? 1 : 0, sf["path"], Round4(change)});
-        }
-      }
-      for (std::size_t k = 0; k < n_nce; ++k) {
-        AppendVec(nces[k].at("p"), where + ": nces[" + std::to_string(k) + "].p", &nce_p);
-      }
-      for (const json& e : r.at("events")) {
-        events.push_back({t, e.at("type"), e.at("uav"), e.contains("with") ? e["with"] : json(nullptr)});
-      }
-    } catch (const json::exception& e) {
-      throw io::ConfigError(where + ": unexpected record (" + e.what() + ")");
     }
-  }
-  if (header.is_null()) throw io::ConfigError(path + ": header: empty file");
-  if (times.empty()) throw io::ConfigError(path + ": no state records after the header");
-  for (std::size_t j = 0; j < times.size(); ++j) {
-    if (times[j].get<long long>() != static_cast<long long>(j)) {
-      throw io::ConfigError(path + ": t: records are not t = 0, 1, 2, ... (record " + std::to_string(j) +
-                            " has t = " + std::to_string(times[j].get<long long>()) + ")");
+    for (std::size_t k = 0; k < n_nce; ++k) {
+      AppendVec(nces[k].at("p"), where + ": nces[" + std::to_string(k) + "].p", &nce_p);
     }
-  }
-  return {{"header", header}, {"records", times.size()}, {"n_uav", n_uav}, {"n_nce", n_nce},
-          {"uav_p", uav_p},   {"nce_p", nce_p},          {"status", statuses}, {"events", events},
+    for (const json& e : r.at("events")) {
+      events.push_back({t, e.at("type"), e.at("uav"), e.contains("with") ? e["with"] : json(nullptr)});
+    }
+  };
+  core::ReadTrajectoryFile(path, on_header, on_record);
+  return {{"header", header}, {"records", records}, {"n_uav", n_uav}, {"n_nce", n_nce},
+          {"uav_p", uav_p},   {"nce_p", nce_p},     {"status", statuses}, {"events", events},
           {"clipped", clipped}, {"interventions", interventions}};
-}
-
-// Recorded episode indices of a run directory (trajectories/episode_NNNN.jsonl).
-std::map<long long, std::string> RecordedEpisodes(const std::string& dir) {
-  std::map<long long, std::string> files;
-  const fs::path traj = fs::path(dir) / "trajectories";
-  std::error_code ec;
-  if (!fs::is_directory(traj, ec)) return files;
-  for (const auto& entry : fs::directory_iterator(traj, ec)) {
-    const std::string name = entry.path().filename().string();
-    long long episode = 0;
-    char tail[8] = {0};
-    if (std::sscanf(name.c_str(), "episode_%lld.jsonl%7s", &episode, tail) == 1 &&
-        name.size() > 6 && name.compare(name.size() - 6, 6, ".jsonl") == 0) {
-      files[episode] = entry.path().string();
-    }
-  }
-  return files;
 }
 
 // Episode indices with a failed mission (anything but success, or a boundary exit) in any run.
@@ -332,9 +249,9 @@ int View(const ViewArgs& args) {
   for (const std::string& dir : args.dirs) {
     json run;
     run["dir"] = dir;
-    run["summary"] = ReadJsonFile(dir + "/summary.json", "not a `vertiport run` output directory?");
-    run["missions"] = ReadEpisodesCsv(dir + "/episodes.csv");
-    recorded.push_back(RecordedEpisodes(dir));
+    run["summary"] = core::ReadSummaryFile(dir);
+    run["missions"] = EpisodesJson(dir);
+    recorded.push_back(core::RecordedEpisodes(dir));
     json rec = json::array();
     for (const auto& [e, file] : recorded.back()) rec.push_back(e);
     run["recorded"] = rec;

@@ -1,5 +1,6 @@
 # vp::core: the scenario model, the 10 Hz simulator, observations, the controller interface,
-# the edge link, batched environments, the episode runner, metrics and trajectory recording.
+# the edge link, batched environments, the episode runner, metrics, trajectory recording and the run
+# output directory (summary.json, episodes.csv, trajectories/).
 add_library(vp_core
   scenario.cc
   simulator.cc
@@ -11,6 +12,7 @@ add_library(vp_core
   controller_registry.cc
   metrics.cc
   trajectory_recorder.cc
+  run_directory.cc
   demonstrations.cc)
 add_library(vp::core ALIAS vp_core)
 target_include_directories(vp_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)

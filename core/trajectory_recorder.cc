@@ -1,10 +1,9 @@
 #include "core/trajectory_recorder.h"
 
 #include "base/atomic_file.h"
+#include "core/run_directory.h"
 
 #include <nlohmann/json.hpp>
-
-#include <cstdio>
 
 namespace vp::core {
 
@@ -57,11 +56,7 @@ TrajectoryRecorder::TrajectoryRecorder(std::string dir, std::string scenario_nam
 
 TrajectoryRecorder::~TrajectoryRecorder() = default;
 
-std::string TrajectoryRecorder::EpisodeFileName(std::int64_t episode) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "episode_%04lld.jsonl", static_cast<long long>(episode));
-  return buf;
-}
+std::string TrajectoryRecorder::EpisodeFileName(std::int64_t episode) { return TrajectoryFileName(episode); }
 
 void TrajectoryRecorder::BeginEpisode(const Model& model, const EpisodeState& state) {
   open_ = std::make_unique<Open>();

@@ -30,6 +30,7 @@ class TrajectoryRecorder : public StepObserver {
   /// DescribeLastStep() annotates each active UAV's step record.
   void set_controller(const Controller* controller) { controller_object_ = controller; }
 
+  /// The file name of an episode (core/run_directory.h, TrajectoryFileName).
   static std::string EpisodeFileName(std::int64_t episode);
 
  private:

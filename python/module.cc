@@ -4,6 +4,7 @@
 
 #include "base/config_reader.h"
 #include "core/metrics.h"
+#include "core/run_directory.h"
 #include "core/runner.h"
 #include "core/simulator.h"
 #include "planners/controller_factory.h"
@@ -582,9 +583,7 @@ class RunAccumulator {
 
   std::string SummaryJson() const {
     nlohmann::json j;
-    core::WriteSummaryJson(core::Summarise(run_), run_, &j);
-    if (model_) core::WriteStructureBreakdown(*model_, run_, &j["structure_collisions_by_component"]);
-    if (model_) core::WritePadBreakdown(*model_, run_, &j["missions_by_pad"]);
+    core::WriteSummaryMetrics(run_, model_.get(), &j);
     return j.dump();
   }
   py::list Missions() const {

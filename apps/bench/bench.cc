@@ -5,6 +5,7 @@
 #include "base/format.h"
 #include "base/rng.h"
 #include "core/metrics.h"
+#include "core/run_directory.h"
 #include "geometry/vertiport_structure.h"
 
 #include <nlohmann/json.hpp>
@@ -308,9 +309,7 @@ void WriteCellsJson(const Suite& suite, const std::vector<Cell>& cells, const st
                      {"link", {{"latency_ms", v.config.link.latency_ms},
                                {"jitter_ms", v.config.link.jitter_ms},
                                {"loss", v.config.link.loss}}}};
-    core::WriteSummaryJson(core::Summarise(cell.run), cell.run, &e);
-    core::WriteStructureBreakdown(model, cell.run, &e["structure_collisions_by_component"]);
-    core::WritePadBreakdown(model, cell.run, &e["missions_by_pad"]);
+    core::WriteSummaryMetrics(cell.run, &model, &e);  // the metrics of `run`'s summary.json
     if (cell.has_safety) {
       e["safety_counts"] = {{"uav_steps", cell.safety.uav_steps},
                             {"modified_actions", cell.safety.modified_actions},
