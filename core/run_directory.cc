@@ -84,8 +84,20 @@ json RunSummaryJson(const Model& model, const Controller& controller, const RunS
   return j;
 }
 
+int CheckSchemaVersion(const std::string& file, const json* value, int newest) {
+  if (value == nullptr) return 1;
+  if (value->is_number_integer()) {
+    const auto v = value->get<std::int64_t>();
+    if (v >= 1 && v <= newest) return static_cast<int>(v);
+  }
+  throw io::ConfigError(file + ": schema_version: value " + value->dump() +
+                        " is not supported (this build reads 1-" + std::to_string(newest) + ")");
+}
+
 void WriteSummaryFile(const std::string& dir, const json& summary) {
-  io::WriteFileAtomically(dir + "/" + kSummaryFile, summary.dump(2) + "\n");
+  json file = summary;
+  file["schema_version"] = kSummarySchemaVersion;
+  io::WriteFileAtomically(dir + "/" + kSummaryFile, file.dump(2) + "\n");
 }
 
 json ReadSummaryFile(const std::string& dir) {
@@ -94,11 +106,15 @@ json ReadSummaryFile(const std::string& dir) {
   if (!in) throw io::ConfigError(path + ": cannot open (not a `vertiport run` output directory?)");
   std::ostringstream text;
   text << in.rdbuf();
+  json summary;
   try {
-    return json::parse(text.str());
+    summary = json::parse(text.str());
   } catch (const json::exception& e) {
     throw io::ConfigError(path + ": malformed JSON (" + e.what() + ")");
   }
+  const bool versioned = summary.is_object() && summary.contains("schema_version");
+  CheckSchemaVersion(path, versioned ? &summary["schema_version"] : nullptr, kSummarySchemaVersion);
+  return summary;
 }
 
 // --- episodes.csv ------------------------------------------------------------------------------

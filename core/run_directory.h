@@ -37,6 +37,15 @@ inline constexpr char kTrajectoriesDir[] = "trajectories";
 
 // --- summary.json ------------------------------------------------------------------------------
 
+/// The version of summary.json this build writes ("schema_version"; a file without the field
+/// is version 1). Readers accept versions 1 to this one and refuse others.
+inline constexpr int kSummarySchemaVersion = 2;
+
+/// The schema version of a file from its "schema_version" value (`value` null or absent: the
+/// field is missing, version 1). Throws io::ConfigError "<file>: schema_version: value <v> is
+/// not supported (this build reads 1-<newest>)" for anything but an integer in [1, newest].
+int CheckSchemaVersion(const std::string& file, const nlohmann::json* value, int newest);
+
 /// How a run was made, beyond what the model and the controller say themselves. The safety
 /// parts come from safety/ (which sits above core): the caller fills them.
 struct RunSettings {
@@ -59,10 +68,11 @@ void WriteSummaryMetrics(const RunResult& run, const Model* model, nlohmann::jso
 nlohmann::json RunSummaryJson(const Model& model, const Controller& controller, const RunSettings& settings,
                               const SummaryAccumulator& missions, const RunResult& run);
 
-/// Writes `summary` as dir/summary.json (indented by 2, atomically).
+/// Writes `summary` with "schema_version": kSummarySchemaVersion as dir/summary.json (indented
+/// by 2, atomically).
 void WriteSummaryFile(const std::string& dir, const nlohmann::json& summary);
-/// dir/summary.json; throws io::ConfigError "<dir>/summary.json: cannot open (...)" or
-/// "...: malformed JSON (...)".
+/// dir/summary.json of version 1 or 2 (version 2 only adds the field itself); throws io::ConfigError "<dir>/summary.json: cannot open (...)",
+/// "...: malformed JSON (...)" or the refusal of CheckSchemaVersion.
 nlohmann::json ReadSummaryFile(const std::string& dir);
 
 // --- episodes.csv ------------------------------------------------------------------------------

@@ -50,11 +50,24 @@ def label(row):
     return name if row["safety"] == "none" else f"{name} + {row['safety']}"
 
 
+# The cells.csv versions this script reads: 1 (no schema_version column) to this one (apps/bench,
+# kCellsCsvSchemaVersion).
+CELLS_SCHEMA_VERSION = 2
+
+
+def check_schema_version(path, rows):
+    for r in rows:
+        v = r.get("schema_version", "1")
+        if not (v.isdigit() and 1 <= int(v) <= CELLS_SCHEMA_VERSION):
+            fail(f"{path}: schema_version: value {v} is not supported (this build reads 1-{CELLS_SCHEMA_VERSION})")
+
+
 def read_cells(out_dir):
     path = os.path.join(out_dir, "cells.csv")
     try:
         with open(path, newline="") as f:
             rows = list(csv.DictReader(f))
+        check_schema_version(path, rows)
         with open(os.path.join(out_dir, "cells.json")) as f:
             cells_json = json.load(f)["cells"]
     except (OSError, ValueError, KeyError) as e:

@@ -239,7 +239,7 @@ const std::vector<std::string>& TimingColumns() {
 void WriteCellsCsv(const Suite& suite, const std::vector<Cell>& cells, const std::string& path) {
   io::AtomicFile file(path);
   std::ostream& out = file.stream();
-  out << "controller,safety,axis,value,episodes,seed,missions,success_rate,collision_rate,timeout_rate,"
+  out << "schema_version,controller,safety,axis,value,episodes,seed,missions,success_rate,collision_rate,timeout_rate,"
          "uav_uav_rate,uav_structure_rate,uav_nce_rate,success_ci_lo,success_ci_hi,collision_ci_lo,"
          "collision_ci_hi,timeout_ci_lo,timeout_ci_hi,arrival_mean_s,arrival_std_s,arrival_median_s,"
          "arrival_p5_s,arrival_p95_s,successes,collisions,timeouts,uav_uav,uav_structure,uav_nce,"
@@ -257,7 +257,7 @@ void WriteCellsCsv(const Suite& suite, const std::vector<Cell>& cells, const std
     const core::Interval col = core::WilsonInterval(s.collisions, n);
     const core::Interval to = core::WilsonInterval(s.timeouts, n);
     const core::DistributionStats& a = s.arrival_time_s;
-    out << CsvField(c.controller) << ',' << CsvField(c.safety) << ',' << CsvField(v.axis) << ','
+    out << kCellsCsvSchemaVersion << ',' << CsvField(c.controller) << ',' << CsvField(c.safety) << ',' << CsvField(v.axis) << ','
         << CsvField(v.value) << ',' << cell.episodes << ',' << suite.seed << ',' << n;
     out << io::Format(",%.6f,%.6f,%.6f,%.6f,%.6f,%.6f", rate(s.successes), rate(s.collisions),
                       rate(s.timeouts), rate(s.uav_uav), rate(s.uav_structure), rate(s.uav_nce));

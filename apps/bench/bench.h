@@ -54,7 +54,12 @@ std::vector<Cell> PlanCells(const Suite& suite);
 std::vector<Cell> RunBench(const Suite& suite, const ControllerFactory& factory, Ranks& ranks,
                            const BenchOptions& options, std::vector<std::size_t>* units_per_rank = nullptr);
 
-/// cells.csv: fixed columns, timing columns (wall_time_s, env_steps_per_s) last.
+/// The version of cells.csv this build writes, its first column "schema_version" in every row
+/// (files without the column are version 1; scripts/bench-figures.py reads 1 to this one).
+inline constexpr int kCellsCsvSchemaVersion = 2;
+
+/// cells.csv: schema_version first, fixed columns, timing columns (wall_time_s,
+/// env_steps_per_s) last.
 void WriteCellsCsv(const Suite& suite, const std::vector<Cell>& cells, const std::string& path);
 /// cells.json: the same cells with the full summary of `vertiport run` (rates with intervals,
 /// arrival distribution, structure breakdown) and every arrival time.

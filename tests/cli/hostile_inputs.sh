@@ -191,6 +191,11 @@ mkdir -p "$work/rep"; echo '{"controller": "x"}' >"$work/rep/summary.json"
 expect_bad "summary.json" -- "$bin" report "$work/rep"
 echo '{not json' >"$work/rep/summary.json"
 expect_bad "malformed JSON" -- "$bin" report "$work/rep"
+# summary.json versions: 1 (no schema_version) and 2 are read, a newer one is refused.
+sed '/"schema_version"/d' "$work/own/summary.json" >"$work/rep/summary.json"
+expect_ok "$bin" report "$work/rep" "$work/own"
+sed 's/"schema_version": 2/"schema_version": 7/' "$work/own/summary.json" >"$work/rep/summary.json"
+expect_bad "rep/summary.json: schema_version: value 7 is not supported (this build reads 1-2)" -- "$bin" report "$work/own" "$work/rep"
 expect_ok "$bin" train --algo nno --scenario "$small" --steps 1 --seed 1 --out "$work/tr"
 expect_bad "not empty" -- "$bin" train --algo nno --scenario "$small" --steps 1 --seed 1 --out "$work/tr"
 printf '\x01' | dd of="$work/tr/checkpoints/00000001/model.pt" bs=1 seek=200 conv=notrunc status=none

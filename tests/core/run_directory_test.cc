@@ -130,12 +130,41 @@ TEST(RunDirectoryTest, SummaryRoundTrip) {
   const nlohmann::json summary = RunSummaryJson(model, controller, settings, missions, run);
   EXPECT_EQ(summary.at("controller"), "potential");
   EXPECT_EQ(summary.at("counts"), from_run.at("counts"));
+  EXPECT_FALSE(summary.contains("schema_version"));  // the file's, not the metrics'
   WriteSummaryFile(dir, summary);
-  EXPECT_EQ(ReadSummaryFile(dir), summary);
+  nlohmann::json versioned = summary;
+  versioned["schema_version"] = kSummarySchemaVersion;
+  EXPECT_EQ(ReadSummaryFile(dir), versioned);
+  EXPECT_EQ(kSummarySchemaVersion, 2);
 
   WriteText(dir + "/" + kSummaryFile, "{not json");
   EXPECT_NE(ErrorOf([&] { ReadSummaryFile(dir); }).find("summary.json: malformed JSON"), std::string::npos);
   EXPECT_NE(ErrorOf([&] { ReadSummaryFile(dir + "/none"); }).find("summary.json: cannot open"), std::string::npos);
+}
+
+TEST(RunDirectoryTest, SummaryVersionsOneAndTwoAreReadOthersRefused) {
+  const ScopedTempDir temp("run_directory");
+  const std::string dir = temp.path().string();
+  const std::string path = dir + "/" + kSummaryFile;
+  // Version 1: the files of builds before the field existed.
+  WriteText(path, "{\"controller\": \"potential\", \"uav_missions\": 6}\n");
+  EXPECT_EQ(ReadSummaryFile(dir).at("uav_missions"), 6);
+  for (const char* version : {"1", "2"}) {
+    WriteText(path, std::string("{\"controller\": \"potential\", \"schema_version\": ") + version + "}\n");
+    EXPECT_EQ(ReadSummaryFile(dir).at("controller"), "potential") << version;
+  }
+  // A newer (or nonsensical) version is refused in one line naming file and field.
+  for (const char* version : {"3", "0", "-1", "\"2\"", "2.5", "null", "[2]"}) {
+    WriteText(path, std::string("{\"controller\": \"potential\", \"schema_version\": ") + version + "}\n");
+    EXPECT_EQ(ErrorOf([&] { ReadSummaryFile(dir); }),
+              path + ": schema_version: value " + version + " is not supported (this build reads 1-2)")
+        << version;
+  }
+  EXPECT_EQ(CheckSchemaVersion("f", nullptr, 2), 1);
+  const nlohmann::json two = 2;
+  EXPECT_EQ(CheckSchemaVersion("f", &two, 2), 2);
+  EXPECT_EQ(ErrorOf([&] { CheckSchemaVersion("f", &two, 1); }),
+            "f: schema_version: value 2 is not supported (this build reads 1-1)");
 }
 
 TEST(RunDirectoryTest, TrajectoriesAreListedAndRead) {

@@ -19,7 +19,8 @@ TIMING = {"wall_time_s", "env_steps_per_s", "sim_only_env_steps_per_s", "control
 def outcome_keys(summary):
     return {k: v for k, v in summary.items() if k not in TIMING and k not in
             ("controller", "safety", "scenario", "scenario_file", "seed", "episodes", "controller_stats",
-             "safety_stats", "safety_params", "information", "scenario_params", "sensing_range_m")}
+             "safety_stats", "safety_params", "information", "scenario_params", "sensing_range_m",
+             "schema_version")}  # the file's version, not a metric
 
 
 @pytest.mark.skipif(not os.path.exists(BINARY), reason=f"vertiport binary not built at {BINARY}")

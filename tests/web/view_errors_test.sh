@@ -39,6 +39,15 @@ cp -r "$work/run" "$work/badsafety"
 sed -i '3s/"uavs":\[{"a":/"uavs":[{"safety":{"path":"ipopt","fallback":1,"a_nominal":[0,0,0]},"a":/' "$work/badsafety/trajectories/episode_0000.jsonl"
 expect_error "malformed safety record names file, line and field" "episode_0000.jsonl: line 3: uavs\\[0\\]\\.safety: expected" "$work/badsafety" --out "$work/page.html" --viewer "$work/viewer.js" --replays all
 
+# summary.json versions: 2 (as written), 1 (without the field) are read, a newer one refused.
+grep -q '"schema_version": 2' "$work/run/summary.json"
+check "run writes summary.json schema_version 2" $? "$(grep schema_version "$work/run/summary.json")"
+cp -r "$work/run" "$work/v1" && sed -i '/"schema_version"/d' "$work/v1/summary.json"
+out="$("$bin" view "$work/v1" --out "$work/v1.html" --viewer "$work/viewer.js" 2>&1)"
+check "a version-1 summary.json is read" $? "$out"
+cp -r "$work/run" "$work/v3" && sed -i 's/"schema_version": 2/"schema_version": 3/' "$work/v3/summary.json"
+expect_error "a newer summary.json is refused" "v3/summary.json: schema_version: value 3 is not supported \(this build reads 1-2\)$" "$work/v3" --out "$work/page.html" --viewer "$work/viewer.js"
+
 # A page: both episodes embedded, the stand-in bundle inlined, nothing left out.
 out="$("$bin" view "$work/run" --out "$work/page.html" --viewer "$work/viewer.js" --replays all)"
 grep -q 'id="vp-data"' "$work/page.html" && [ "$(grep -c 'class="vp-episode"' "$work/page.html")" -eq 2 ] &&

@@ -130,7 +130,7 @@ PY
 # A controller with its own sweep_episodes is paired with the others on the episodes both flew.
 grep -q '^uav.count,4,potential,none,potential,"ipopt,braking_decel=0.5,time_budget_ms=1e9",3,12,' "$work/a/paired.csv" ||
   fail "pair on the common 3 episodes missing: $(grep '^uav.count,4,' "$work/a/paired.csv")"
-head -1 "$work/a/cells.csv" | grep -q '^controller,safety,axis,value,episodes,seed,missions,success_rate,collision_rate,timeout_rate,' ||
+head -1 "$work/a/cells.csv" | grep -q '^schema_version,controller,safety,axis,value,episodes,seed,missions,success_rate,collision_rate,timeout_rate,' ||
   fail "cells.csv header: $(head -1 "$work/a/cells.csv")"
 # The figures script draws every figure from a bench directory (Debian's python3-matplotlib).
 if /usr/bin/python3 "$root/scripts/bench-figures.py" "$work/a" --learning-curves "$root/data/policies" >"$work/figs" 2>&1; then
@@ -141,6 +141,19 @@ if /usr/bin/python3 "$root/scripts/bench-figures.py" "$work/a" --learning-curves
 else
   fail "bench-figures.py: $(tail -3 "$work/figs")"
 fi
+# cells.csv versions: 2 (as written: the schema_version column), 1 (without it) are drawn, a
+# newer one is refused with one line and exit 2.
+/usr/bin/python3 -c 'import csv, sys; sys.exit(any(r["schema_version"] != "2" for r in csv.DictReader(open(sys.argv[1]))))' \
+  "$work/a/cells.csv" || fail "cells.csv rows are not schema_version 2"
+for v in 1 3; do
+  mkdir -p "$work/v$v" && cp "$work/a/cells.json" "$work/v$v/"
+  if [ "$v" = 1 ]; then cut -d, -f2- "$work/a/cells.csv"; else sed '2,$s/^2,/3,/' "$work/a/cells.csv"; fi >"$work/v$v/cells.csv"
+done
+/usr/bin/python3 "$root/scripts/bench-figures.py" "$work/v1" --learning-curves "$root/data/policies" >/dev/null 2>"$work/err" &&
+  [ -s "$work/v1/figures/table2.svg" ] || fail "bench-figures.py on a version-1 cells.csv: $(tail -3 "$work/err")"
+/usr/bin/python3 "$root/scripts/bench-figures.py" "$work/v3" >/dev/null 2>"$work/err"
+[ $? -eq 2 ] && [ "$(cat "$work/err")" = "error: $work/v3/cells.csv: schema_version: value 3 is not supported (this build reads 1-2)" ] ||
+  fail "bench-figures.py on a version-3 cells.csv: $(cat "$work/err")"
 printf 'not,a,bench\n' >"$work/junk.csv" && mkdir -p "$work/junk" && cp "$work/junk.csv" "$work/junk/cells.csv"
 /usr/bin/python3 "$root/scripts/bench-figures.py" "$work/junk" >/dev/null 2>"$work/err"
 [ $? -eq 2 ] && grep -q '^error: ' "$work/err" || fail "bench-figures.py on a bad directory: $(cat "$work/err")"
