@@ -5,8 +5,19 @@ if(TARGET vp::learning)
   add_subdirectory(federated)
 endif()
 file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_command.cc)
-add_executable(vertiport main.cc controller_factory.cc ${command_sources})
+add_executable(vertiport main.cc controller_factory.cc version.cc ${command_sources})
 target_include_directories(vertiport PRIVATE ${PROJECT_SOURCE_DIR})
+# `vertiport --version`: the commit is read at every build into a generated header that only
+# version.cc includes, rewritten only when it changes (cmake/VpGitVersion.cmake).
+set(vp_version_header ${CMAKE_CURRENT_BINARY_DIR}/generated/vp_git_version.h)
+add_custom_target(vertiport_git_version
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DVERSION=${PROJECT_VERSION}
+          -DOUTPUT=${vp_version_header} -P ${PROJECT_SOURCE_DIR}/cmake/VpGitVersion.cmake
+  BYPRODUCTS ${vp_version_header}
+  COMMENT "git commit of the build"
+  VERBATIM)
+add_dependencies(vertiport vertiport_git_version)
+set_source_files_properties(version.cc PROPERTIES INCLUDE_DIRECTORIES ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # Open MPI first on the link line: Debian's sequential MUMPS (under Ipopt) exports stub
 # MPI_Init and MPI_Comm_rank, and whichever of the binary's own dependencies comes first
 # provides them (the sanitized build links libdmumps_seq directly, and its stubs then won).

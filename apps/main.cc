@@ -1,6 +1,7 @@
 // The `vertiport` binary: one entry point, one subcommand per task (SPEC section 7).
 
 #include "apps/command.h"
+#include "apps/version.h"
 #include "base/config_reader.h"
 #include "base/format.h"
 
@@ -80,6 +81,8 @@ int CheckStdout(int code) {
 
 int main(int argc, char** argv) {
   CLI::App root{"Vertiport testbed: multi-UAV takeoff and landing at portable vertiports"};
+  root.set_version_flag("--version", vp::apps::VersionLine(),
+                        "Print the version and the git commit of the build and exit");
   root.require_subcommand(1);
   // An option given twice is an error, not "the last one wins": subcommands inherit this.
   root.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::Throw);

@@ -1,0 +1,10 @@
+// The only source that includes the generated header: a new commit recompiles this file alone.
+#include "apps/version.h"
+
+#include "vp_git_version.h"
+
+namespace vp::apps {
+
+std::string VersionLine() { return std::string("vertiport ") + VP_VERSION + " (" + VP_GIT_COMMIT + ")"; }
+
+}  // namespace vp::apps
