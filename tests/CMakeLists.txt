@@ -110,9 +110,10 @@ if(TARGET vertiport)
     # FedAvg: a lost client left out, resume after a stop and a kill, bad files.
     vp_add_cli_test(federated apps/federated/federated_cli_test.sh)
   endif()
-  # `vertiport --version`: the project version and the commit of the build.
+  # `vertiport --version`: the project version and the commit of the build; CITATION.cff's version.
   add_test(NAME version_cli_test
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/version_test.sh $<TARGET_FILE:vertiport> ${PROJECT_VERSION})
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/version_test.sh $<TARGET_FILE:vertiport> ${PROJECT_VERSION}
+                   ${PROJECT_SOURCE_DIR}/CITATION.cff)
   # Hostile inputs, one group per class of failure.
   add_test(NAME cli_hostile_inputs
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile_inputs.sh $<TARGET_FILE:vertiport>

@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # `vertiport --version`: exit 0 and one line "vertiport <project version> (<commit>[-dirty])",
-# the commit a short git hash or "unknown" outside a git checkout.
-# Usage: version_test.sh <vertiport binary> <project version>
+# the commit a short git hash or "unknown" outside a git checkout; CITATION.cff states the same
+# project version.
+# Usage: version_test.sh <vertiport binary> <project version> <CITATION.cff>
 set -uo pipefail
-bin="$1" version="$2"
+bin="$1" version="$2" citation="$3"
+cited="$(sed -n 's/^version: *"\{0,1\}\([^"]*\)"\{0,1\} *$/\1/p' "$citation")"
+[ "$cited" = "$version" ] || { echo "FAIL: $citation: version '$cited', CMakeLists.txt says '$version'"; exit 1; }
 out="$("$bin" --version 2>&1)"
 code=$?
 [ "$code" -eq 0 ] || { echo "FAIL: exit $code: $out"; exit 1; }
