@@ -1,7 +1,8 @@
 #pragma once
-/// Every controller of the testbed by command-line name (SPEC section 7), from one registry
-/// (core/controller_registry.h): classical ones from planners/, learned ones from learning/
-/// (when built). The safety layer is a decorator that every command applies the same way.
+/// Every controller of the testbed by command-line name (SPEC section 7), from the registry the
+/// Python module uses too (controllers/controllers.h): classical ones from planners/, learned
+/// ones from learning/ (when built). The safety layer is a decorator that every command applies
+/// the same way (safety::WithSafety).
 
 #include "core/controller.h"
 #include "core/controller_registry.h"
@@ -13,7 +14,7 @@
 
 namespace vp::apps {
 
-/// The registry of every controller family this binary has.
+/// The registry of every controller family this binary has (controllers::Registry()).
 const core::ControllerRegistry& Controllers();
 
 /// Throws io::ConfigError listing the known names if `name` is not one.

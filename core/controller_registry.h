@@ -1,8 +1,9 @@
 #pragma once
 /// Every controller family by command-line name, in one table: name prefix -> factory, usage,
 /// help. Modules add their families (planners::AddClassicalControllers,
-/// learning::AddLearnedControllers); every command (run, demos, train --expert, report, bench,
-/// the Python module) makes controllers through one registry, and help texts and the error for
+/// learning::AddLearnedControllers) to the build's one registry, controllers::Registry()
+/// (controllers/controllers.h); every command (run, demos, train --expert, report, bench, the
+/// Python module) makes controllers through it, and help texts and the error for
 /// an unknown name are generated from it. The safety layer is a decorator applied on top
 /// (safety::WithSafety), so any command can offer it.
 

@@ -20,8 +20,8 @@ endif()
 message(STATUS "python: building the vertiport module for ${Python_EXECUTABLE} into ${VP_PYTHON_DIR}")
 
 # The module is a shared object: the static libraries it links must be position independent.
-set_property(TARGET vp_base vp_geometry vp_core vp_planners PROPERTY POSITION_INDEPENDENT_CODE ON)
-set(module_libs vp::core vp::planners)
+set_property(TARGET vp_base vp_geometry vp_core vp_planners vp_controllers PROPERTY POSITION_INDEPENDENT_CODE ON)
+set(module_libs vp::core vp::controllers)
 if(TARGET vp::safety)
   set_property(TARGET vp_safety PROPERTY POSITION_INDEPENDENT_CODE ON)
   list(APPEND module_libs vp::safety)
@@ -32,10 +32,8 @@ pybind11_add_module(vertiport_python MODULE NO_EXTRAS module.cc env_core.cc)
 target_include_directories(vertiport_python PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(vertiport_python PRIVATE ${module_libs} nlohmann_json::nlohmann_json)
 target_compile_definitions(vertiport_python PRIVATE VP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-if(TARGET vp::learning)
+if(TARGET vp::learning)  # linked through vp::controllers (its learned controllers)
   set_property(TARGET vp_learning PROPERTY POSITION_INDEPENDENT_CODE ON)
-  target_link_libraries(vertiport_python PRIVATE vp::learning)
-  target_compile_definitions(vertiport_python PRIVATE VP_WITH_LEARNING=1)
 endif()
 set_target_properties(vertiport_python PROPERTIES
   OUTPUT_NAME _vertiport

@@ -7,14 +7,10 @@
 #include "core/run_directory.h"
 #include "core/runner.h"
 #include "core/simulator.h"
-#include "planners/controller_factory.h"
-#include "core/controller_registry.h"
+#include "controllers/controllers.h"
 #include "safety/safety_layer.h"
 #include "safety/safety_spec.h"
 #include "python/env_core.h"
-#ifdef VP_WITH_LEARNING
-#include "learning/learned_controller.h"
-#endif
 
 #include <nlohmann/json.hpp>
 #include <pybind11/numpy.h>
@@ -432,19 +428,6 @@ class VectorEnvBinding {
   std::mutex stepping_;
 };
 
-std::unique_ptr<core::Controller> MakeController(const std::string& name, const core::Model& model) {
-  // The binary's registry (apps/controller_factory.cc) is filled the same way.
-  static const core::ControllerRegistry registry = [] {
-    core::ControllerRegistry r;
-    planners::AddClassicalControllers(&r);
-#ifdef VP_WITH_LEARNING
-    learning::AddLearnedControllers(&r);
-#endif
-    return r;
-  }();
-  return registry.Make(name, model);
-}
-
 /// Tracks which episode of which Env a stateful controller or filter saw last, so that
 /// BeginEpisode runs exactly once per episode.
 struct EpisodeTracker {
@@ -469,11 +452,10 @@ void RequireSameModel(const Env& env, const ModelPtr& model, const char* who) {
 class ControllerBinding {
  public:
   /// `safety`: the spec of `vertiport run --safety` ("none", "ipopt,braking_decel=0.5", ...).
+  /// The binary's registry and safety decorator (controllers/controllers.h, safety::WithSafety).
   ControllerBinding(const std::string& name, const Env& env, const std::string& safety)
-      : model_(env.model_ptr()), controller_(MakeController(name, *model_)) {
-    if (const auto config = safety::ParseSafetySpec(safety)) {
-      controller_ = std::make_unique<safety::SafetyLayer>(std::move(controller_), *config);
-    }
+      : model_(env.model_ptr()),
+        controller_(safety::WithSafety(controllers::Registry().Make(name, *model_), safety)) {
     actions_.assign(model_->config().num_uavs, core::Vec3::Zero());
   }
 
@@ -669,11 +651,7 @@ PYBIND11_MODULE(_vertiport, m) {
   using vp::core::Model;
   m.doc() = "C++ core of the vertiport testbed (see the vertiport package for the Python API)";
   m.attr("source_dir") = VP_SOURCE_DIR;
-#ifdef VP_WITH_LEARNING
-  m.attr("with_learning") = true;
-#else
-  m.attr("with_learning") = false;
-#endif
+  m.attr("with_learning") = vp::controllers::WithLearning();
   m.attr("override_names") = OverrideNames();
   // Bad user input is a ValueError carrying the C++ message (file, field, value).
   py::register_exception_translator([](std::exception_ptr p) {

@@ -254,4 +254,10 @@ std::string SafetyParamsHelp() {
   return s.str();
 }
 
+std::unique_ptr<core::Controller> WithSafety(std::unique_ptr<core::Controller> controller, const std::string& spec) {
+  const std::optional<SafetyConfig> config = ParseSafetySpec(spec);
+  if (!config) return controller;
+  return std::make_unique<SafetyLayer>(std::move(controller), *config);
+}
+
 }  // namespace vp::safety

@@ -10,6 +10,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -32,5 +33,9 @@ nlohmann::json SafetyParamsJson(const SafetyConfig& config);
 
 /// One line per parameter: name, unit, default, bounds, meaning (for --help and the README).
 std::string SafetyParamsHelp();
+
+/// `controller` inside the safety layer that `spec` names (ParseSafetySpec), unchanged for
+/// "none": how every command and the Python module apply `--safety`.
+std::unique_ptr<core::Controller> WithSafety(std::unique_ptr<core::Controller> controller, const std::string& spec);
 
 }  // namespace vp::safety

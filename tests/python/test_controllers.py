@@ -36,6 +36,20 @@ def test_python_evaluation_equals_vertiport_run(tmp_path, name):
     assert outcome_keys(py) == outcome_keys(cpp)
 
 
+@pytest.mark.skipif(not os.path.exists(BINARY), reason=f"vertiport binary not built at {BINARY}")
+def test_python_and_the_binary_know_the_same_controllers(tmp_path):
+    # One registry (controllers/controllers.h): an unknown name lists the same families in both.
+    run = subprocess.run([BINARY, "run", "--scenario", PAPER, "--controller", "warp", "--episodes", "1",
+                          "--out", str(tmp_path / "out")], capture_output=True, text=True)
+    assert run.returncode == 2
+    cpp = run.stderr.strip().removeprefix("error: ")
+    env = vertiport.ParallelEnv(PAPER, seed=1)
+    with pytest.raises(ValueError) as e:
+        vertiport.controller("warp", env)
+    assert str(e.value) == cpp and "potential" in cpp
+    assert ("dream:<policy file>" in cpp) == vertiport._vertiport.with_learning
+
+
 def test_python_policy_through_evaluate():
     def hover(env, obs):
         return {a: np.zeros(3) for a in env.agents}
