@@ -10,6 +10,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -34,5 +35,9 @@ nlohmann::json SafetyParamsJson(const SafetyConfig& config);
 std::string SafetyParamsHelp();
 /// The same as a Markdown table (`vertiport params --markdown safety`).
 std::string SafetyParamsMarkdown();
+
+/// `controller` inside the safety layer that `spec` names (ParseSafetySpec), unchanged for
+/// "none": how every command and the Python module apply `--safety`.
+std::unique_ptr<core::Controller> WithSafety(std::unique_ptr<core::Controller> controller, const std::string& spec);
 
 }  // namespace vp::safety

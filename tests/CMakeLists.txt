@@ -114,6 +114,10 @@ if(TARGET vertiport)
   # The docs' parameter tables are what `vertiport params --markdown` prints today.
   add_test(NAME docs_param_tables
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/docs-tables.py --check --bin $<TARGET_FILE:vertiport>)
+  # `vertiport --version`: the project version and the commit of the build; CITATION.cff's version.
+  add_test(NAME version_cli_test
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/version_test.sh $<TARGET_FILE:vertiport> ${PROJECT_VERSION}
+                   ${PROJECT_SOURCE_DIR}/CITATION.cff)
   # Hostile inputs, one group per class of failure.
   add_test(NAME cli_hostile_inputs
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile_inputs.sh $<TARGET_FILE:vertiport>
