@@ -53,6 +53,128 @@ void WritePaddedObservation(const core::Model& model, const core::EpisodeState& 
   std::fill(mask + k, mask + layout.max_entities, 0.0f);
 }
 
+EnvCore::EnvCore(ModelPtr model, int max_entities)
+    : model_(std::move(model)), layout_(MakeLayout(*model_, max_entities)) {
+  const int n = model_->config().num_uavs;
+  actions_.assign(n, core::Vec3::Zero());
+  given_.assign(n, 0);
+  for (int i = 0; i < n; ++i) {
+    names_.emplace_back("uav_" + std::to_string(i));
+    index_[names_.back()] = i;
+  }
+}
+
+void EnvCore::Reset(std::uint64_t seed, std::int64_t episode) {
+  if (episode < 0) throw std::invalid_argument("reset: episode " + std::to_string(episode) + " must be >= 0");
+  core::ResetEpisode(*model_, seed, episode, &state_);
+  ++generation_;
+}
+
+void EnvCore::Observe(int uav, float* out) const {
+  WritePaddedObservation(*model_, state_, uav, layout_, &scratch_, out);
+}
+
+std::vector<int> EnvCore::ActiveUavs() const {
+  std::vector<int> active;
+  for (int i = 0; i < static_cast<int>(state_.uavs.size()); ++i) {
+    if (state_.uavs[i].active()) active.push_back(i);
+  }
+  return active;
+}
+
+void EnvCore::RequireSteppable() const {
+  if (!has_reset()) throw std::logic_error("step: call reset() first");
+  if (state_.done) throw std::logic_error("step: the episode has ended (no active agents): call reset()");
+}
+
+void EnvCore::BeginStep() {
+  RequireSteppable();
+  for (core::Vec3& a : actions_) a.setZero();
+  std::fill(given_.begin(), given_.end(), 0);
+  num_given_ = 0;
+}
+
+int EnvCore::ActiveIndex(const std::string& name) const {
+  const auto it = index_.find(name);
+  if (it == index_.end() || !state_.uavs[it->second].active()) {
+    throw std::invalid_argument("step: action for '" + name + "': not an active agent (active: " + ActiveList() + ")");
+  }
+  return it->second;
+}
+
+void EnvCore::SetAction(int uav, const core::Vec3& action) {
+  CheckFinite(action, uav);
+  actions_[uav] = action;
+  given_[uav] = 1;
+  ++num_given_;
+}
+
+std::vector<AgentStep> EnvCore::FinishStep() {
+  const int n = num_uavs();
+  if (num_given_ != state_.num_active) {
+    for (int i = 0; i < n; ++i) {
+      if (state_.uavs[i].active() && !given_[i]) {
+        throw std::invalid_argument("step: no action for active agent '" + names_[i] + "'");
+      }
+    }
+  }
+  core::Step(*model_, actions_, &state_, &result_);
+
+  std::vector<AgentStep> steps;
+  std::vector<int> slot(n, -1);
+  for (int i = 0; i < n; ++i) {
+    if (!result_.was_active[i]) continue;
+    const core::UavState& u = state_.uavs[i];
+    AgentStep a;
+    a.uav = i;
+    a.reward = result_.rewards[i];
+    a.terminated = u.status == core::UavStatus::kSuccess || u.status == core::UavStatus::kCollided;
+    a.truncated = u.status == core::UavStatus::kTimeout;
+    a.limit_exceeded = result_.limit_exceeded[i];
+    if (!u.active()) {
+      a.ended = true;
+      a.outcome = core::ToString(u.status);
+      if (u.status == core::UavStatus::kCollided) {
+        a.collided = true;
+        a.collision_with = core::ToString(u.collision);
+        a.partner = u.partner;
+      }
+      if (u.status == core::UavStatus::kSuccess) {
+        a.arrived = true;
+        a.arrival_time_s = u.end_step * model_->config().dt;
+      }
+    }
+    slot[i] = static_cast<int>(steps.size());
+    steps.push_back(std::move(a));
+  }
+  for (const core::StepEvent& ev : result_.events) {
+    if (ev.type == core::EventType::kBoundary) steps.at(slot.at(ev.uav)).boundary_exit = true;
+  }
+  return steps;
+}
+
+void EnvCore::StepRows(const double* rows) {
+  RequireSteppable();
+  for (int i = 0; i < num_uavs(); ++i) {
+    actions_[i] = core::Vec3(rows[3 * i], rows[3 * i + 1], rows[3 * i + 2]);
+    if (state_.uavs[i].active()) CheckFinite(actions_[i], i);
+  }
+  core::Step(*model_, actions_, &state_, &result_);
+}
+
+void EnvCore::CheckFinite(const core::Vec3& a, int uav) const {
+  if (!std::isfinite(a.x()) || !std::isfinite(a.y()) || !std::isfinite(a.z())) {
+    throw std::invalid_argument("step: action for '" + names_[uav] + "' is not finite: [" + Str(a.x()) + ", " +
+                                Str(a.y()) + ", " + Str(a.z()) + "]");
+  }
+}
+
+std::string EnvCore::ActiveList() const {
+  std::string s;
+  for (int i : ActiveUavs()) s += (s.empty() ? "" : ", ") + names_[i];
+  return s.empty() ? "none" : s;
+}
+
 Batch::Batch(const core::Model& model, std::uint64_t seed, int num_envs,
              const ObservationLayout& layout, const BatchBuffers& buffers)
     : model_(&model), layout_(layout), buf_(buffers), num_envs_(num_envs) {

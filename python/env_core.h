@@ -1,7 +1,8 @@
 #pragma once
 /// The plain C++ half of the Python module (no pybind11 here): scenario overrides, the padded
-/// set-observation layout shared by ParallelEnv and VectorEnv, and the batch that VectorEnv
-/// steps into caller-owned (numpy) buffers.
+/// set-observation layout shared by ParallelEnv and VectorEnv, the environment behind ParallelEnv
+/// (EnvCore) and the batch that VectorEnv steps into caller-owned (numpy) buffers. module.cc
+/// only converts between these and Python objects.
 ///
 /// Padded observation of one UAV, float32, D = 9 + 16 K values with K = max_entities
 /// ((num_uavs - 1) + num_nces + structure components, unless capped):
@@ -12,11 +13,13 @@
 
 #include "core/observation.h"
 #include "core/scenario.h"
+#include "core/simulator.h"
 #include "core/vector_env.h"
 
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace vp::python {
@@ -40,6 +43,83 @@ ObservationLayout MakeLayout(const core::Model& model, int max_entities = -1);
 /// Writes the padded observation of UAV `uav` into out[0, layout.size). `scratch` is reused.
 void WritePaddedObservation(const core::Model& model, const core::EpisodeState& state, int uav,
                             const ObservationLayout& layout, core::Observation* scratch, float* out);
+
+/// What one agent's step reports (PettingZoo's reward, termination, truncation and info).
+struct AgentStep {
+  int uav = 0;
+  double reward = 0.0;
+  bool terminated = false;  ///< success or collision
+  bool truncated = false;   ///< timeout
+  bool limit_exceeded = false;  ///< |a| > a_max was scaled onto the ball
+  bool boundary_exit = false;   ///< left the airspace in this step
+  bool ended = false;       ///< the mission ended in this step: `outcome` and what follows are set
+  std::string outcome;      ///< "success", "collision" or "timeout" (core::ToString)
+  bool collided = false;    ///< `collision_with` and `partner` are set
+  std::string collision_with;  ///< "uav", "structure" or "nce"
+  int partner = -1;
+  bool arrived = false;     ///< success: `arrival_time_s` is set
+  double arrival_time_s = 0.0;
+};
+
+/// One environment, the state behind ParallelEnv: agents "uav_<i>", resets to episode k of a
+/// seed, steps from per-agent actions (BeginStep, SetAction for each agent, FinishStep) or from
+/// an action row per UAV (StepRows). Bad input throws std::invalid_argument, a step out of order
+/// std::logic_error, each message naming the method and the agent.
+class EnvCore {
+ public:
+  using ModelPtr = std::shared_ptr<const core::Model>;
+  /// `max_entities` < 0: every entity the scenario can have (MakeLayout).
+  EnvCore(ModelPtr model, int max_entities);
+
+  const core::Model& model() const { return *model_; }
+  const ModelPtr& model_ptr() const { return model_; }
+  const core::EpisodeState& state() const { return state_; }
+  const core::StepResult& result() const { return result_; }
+  const ObservationLayout& layout() const { return layout_; }
+  /// Resets so far: an episode is identified by (env, generation).
+  std::int64_t generation() const { return generation_; }
+  bool has_reset() const { return generation_ > 0; }
+  const std::vector<std::string>& names() const { return names_; }
+  int num_uavs() const { return static_cast<int>(names_.size()); }
+
+  /// Episode `episode` (>= 0) of `seed`.
+  void Reset(std::uint64_t seed, std::int64_t episode);
+  /// The padded observation of UAV `uav` into out[0, layout().size).
+  void Observe(int uav, float* out) const;
+  /// The UAVs still flying, in index order.
+  std::vector<int> ActiveUavs() const;
+
+  /// Throws std::logic_error before a reset and after the episode ended.
+  void RequireSteppable() const;
+  /// Starts a step from per-agent actions: every action zero, none given yet.
+  void BeginStep();
+  /// The UAV of agent `name`; throws if it is not an active agent (naming the active ones).
+  int ActiveIndex(const std::string& name) const;
+  /// The action of an active UAV (ActiveIndex); throws if it is not finite.
+  void SetAction(int uav, const core::Vec3& action);
+  /// Checks that every active agent has an action, steps, and returns what each agent that was
+  /// active at the start of the step reports, in index order.
+  std::vector<AgentStep> FinishStep();
+  /// A step from one row (x, y, z) per UAV, num_uavs() x 3 doubles; rows of inactive UAVs are
+  /// ignored, those of active ones must be finite.
+  void StepRows(const double* rows);
+
+ private:
+  void CheckFinite(const core::Vec3& a, int uav) const;
+  std::string ActiveList() const;
+
+  ModelPtr model_;
+  ObservationLayout layout_;
+  core::EpisodeState state_;
+  core::StepResult result_;
+  mutable core::Observation scratch_;
+  std::vector<core::Vec3> actions_;
+  std::vector<std::uint8_t> given_;
+  int num_given_ = 0;
+  std::vector<std::string> names_;
+  std::unordered_map<std::string, int> index_;
+  std::int64_t generation_ = 0;
+};
 
 /// Bits of the per-step event flags.
 enum EventBits : std::uint8_t { kEventSuccess = 1, kEventCollision = 2, kEventBoundaryExit = 4 };

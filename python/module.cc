@@ -17,13 +17,10 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
-#include <cmath>
 #include <memory>
 #include <mutex>
-#include <sstream>
 #include <stdexcept>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 namespace py = pybind11;
@@ -32,12 +29,6 @@ namespace vp::python {
 namespace {
 
 using ModelPtr = std::shared_ptr<const core::Model>;
-
-std::string Num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
 
 ModelPtr LoadModel(const std::string& scenario, const py::dict& overrides) {
   core::ScenarioConfig config = core::LoadScenarioConfig(scenario);
@@ -109,53 +100,44 @@ py::array_t<double> Vec3Rows(const std::vector<core::Vec3>& rows) {
   return out;
 }
 
-/// One environment: the state behind ParallelEnv.
+/// (a, ...) as messages describe a Python value: "shape (2, 3)" or "a list".
+std::string ShapeOf(const py::handle& h) {
+  if (!py::hasattr(h, "shape")) return std::string("a ") + std::string(py::str(py::type::of(h).attr("__name__")));
+  return "shape " + std::string(py::str(h.attr("shape")));
+}
+
+/// The binding of EnvCore (python/env_core.h), the state behind ParallelEnv: Python values in
+/// and out, the environment's logic in EnvCore.
 class Env {
  public:
-  Env(ModelPtr model, int max_entities)
-      : model_(std::move(model)), layout_(MakeLayout(*model_, max_entities)) {
-    const int n = model_->config().num_uavs;
-    actions_.assign(n, core::Vec3::Zero());
-    for (int i = 0; i < n; ++i) {
-      names_.emplace_back("uav_" + std::to_string(i));
-      index_[names_.back()] = i;
-      py_names_.push_back(py::str(names_.back()));
-    }
+  Env(ModelPtr model, int max_entities) : core_(std::move(model), max_entities) {
+    for (const std::string& name : core_.names()) py_names_.push_back(py::str(name));
   }
 
-  const core::Model& model() const { return *model_; }
-  ModelPtr model_ptr() const { return model_; }
-  const core::EpisodeState& state() const { return state_; }
-  const ObservationLayout& layout() const { return layout_; }
-  std::int64_t generation() const { return generation_; }
-  bool has_reset() const { return generation_ > 0; }
-  const std::vector<std::string>& names() const { return names_; }
+  const EnvCore& core() const { return core_; }
+  const core::Model& model() const { return core_.model(); }
+  const ModelPtr& model_ptr() const { return core_.model_ptr(); }
+  const core::EpisodeState& state() const { return core_.state(); }
+  std::int64_t generation() const { return core_.generation(); }
+  bool has_reset() const { return core_.has_reset(); }
 
-  void Reset(std::uint64_t seed, std::int64_t episode) {
-    if (episode < 0) throw std::invalid_argument("reset: episode " + std::to_string(episode) + " must be >= 0");
-    core::ResetEpisode(*model_, seed, episode, &state_);
-    ++generation_;
-  }
+  void Reset(std::uint64_t seed, std::int64_t episode) { core_.Reset(seed, episode); }
 
   py::array_t<float> Observe(int uav) const {
-    py::array_t<float> out(layout_.size);
-    WritePaddedObservation(*model_, state_, uav, layout_, &scratch_, out.mutable_data());
+    py::array_t<float> out(core_.layout().size);
+    core_.Observe(uav, out.mutable_data());
     return out;
   }
 
   py::dict Observations() const {
     py::dict obs;
-    for (int i = 0; i < static_cast<int>(state_.uavs.size()); ++i) {
-      if (state_.uavs[i].active()) obs[py_names_[i]] = Observe(i);
-    }
+    for (int i : core_.ActiveUavs()) obs[py_names_[i]] = Observe(i);
     return obs;
   }
 
   py::list Agents() const {
     py::list agents;
-    for (int i = 0; i < static_cast<int>(state_.uavs.size()); ++i) {
-      if (state_.uavs[i].active()) agents.append(py_names_[i]);
-    }
+    for (int i : core_.ActiveUavs()) agents.append(py_names_[i]);
     return agents;
   }
 
@@ -163,87 +145,64 @@ class Env {
   /// terminations, truncations, infos, agents), every dict keyed by the agents that were
   /// active at the start of the step; `agents` are those still active after it.
   py::tuple StepDicts(const py::dict& actions) {
-    RequireSteppable();
-    const int n = static_cast<int>(state_.uavs.size());
-    for (core::Vec3& a : actions_) a.setZero();
-    int given = 0;
+    core_.BeginStep();
     for (const auto& item : actions) {
       const std::string key = py::str(item.first);
-      const auto it = index_.find(key);
-      if (it == index_.end() || !state_.uavs[it->second].active()) {
-        throw std::invalid_argument("step: action for '" + key + "': not an active agent (active: " +
-                                    ActiveList() + ")");
-      }
-      actions_[it->second] = ReadAction(item.second, key);
-      ++given;
+      const int uav = core_.ActiveIndex(key);
+      core_.SetAction(uav, ReadAction(item.second, key));
     }
-    if (given != state_.num_active) {
-      for (int i = 0; i < n; ++i) {
-        if (state_.uavs[i].active() && !actions.contains(py_names_[i])) {
-          throw std::invalid_argument("step: no action for active agent '" + names_[i] + "'");
-        }
-      }
-    }
-    core::Step(*model_, actions_, &state_, &result_);
+    const std::vector<AgentStep> steps = core_.FinishStep();
 
     py::dict obs, rewards, terms, truncs, infos;
-    for (int i = 0; i < n; ++i) {
-      if (!result_.was_active[i]) continue;
-      const core::UavState& u = state_.uavs[i];
-      const py::str& name = py_names_[i];
-      obs[name] = Observe(i);
-      rewards[name] = result_.rewards[i];
-      terms[name] = u.status == core::UavStatus::kSuccess || u.status == core::UavStatus::kCollided;
-      truncs[name] = u.status == core::UavStatus::kTimeout;
+    for (const AgentStep& a : steps) {
+      const py::str& name = py_names_[a.uav];
+      obs[name] = Observe(a.uav);
+      rewards[name] = a.reward;
+      terms[name] = a.terminated;
+      truncs[name] = a.truncated;
       py::dict info;
-      if (result_.limit_exceeded[i]) info["limit_exceeded"] = true;
-      if (!u.active()) {
-        info["outcome"] = core::ToString(u.status);
-        if (u.status == core::UavStatus::kCollided) {
-          info["collision_with"] = core::ToString(u.collision);
-          info["partner"] = u.partner;
+      if (a.limit_exceeded) info["limit_exceeded"] = true;
+      if (a.ended) {
+        info["outcome"] = a.outcome;
+        if (a.collided) {
+          info["collision_with"] = a.collision_with;
+          info["partner"] = a.partner;
         }
-        if (u.status == core::UavStatus::kSuccess) info["arrival_time_s"] = u.end_step * model_->config().dt;
+        if (a.arrived) info["arrival_time_s"] = a.arrival_time_s;
       }
+      if (a.boundary_exit) info["boundary_exit"] = true;
       infos[name] = info;
-    }
-    for (const core::StepEvent& ev : result_.events) {
-      if (ev.type == core::EventType::kBoundary) infos[py_names_[ev.uav]]["boundary_exit"] = true;
     }
     return py::make_tuple(obs, rewards, terms, truncs, infos, Agents());
   }
 
   /// Low-level step with a (num_uavs, 3) array; rows of inactive UAVs are ignored.
   void StepArray(const py::handle& actions) {
-    RequireSteppable();
+    core_.RequireSteppable();
     auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(actions);
-    const int n = static_cast<int>(state_.uavs.size());
+    const int n = core_.num_uavs();
     if (!a || a.ndim() != 2 || a.shape(0) != n || a.shape(1) != 3) {
       throw std::invalid_argument("step_array: actions must be a float array of shape (" +
                                   std::to_string(n) + ", 3), got " + ShapeOf(actions));
     }
-    auto r = a.unchecked<2>();
-    for (int i = 0; i < n; ++i) {
-      actions_[i] = core::Vec3(r(i, 0), r(i, 1), r(i, 2));
-      if (state_.uavs[i].active()) CheckFinite(actions_[i], names_[i]);
-    }
-    core::Step(*model_, actions_, &state_, &result_);
+    core_.StepRows(a.data());
   }
 
   py::array_t<double> LastRewards() const {
-    py::array_t<double> out(static_cast<py::ssize_t>(result_.rewards.size()));
-    std::copy(result_.rewards.begin(), result_.rewards.end(), out.mutable_data());
+    const std::vector<double>& rewards = core_.result().rewards;
+    py::array_t<double> out(static_cast<py::ssize_t>(rewards.size()));
+    std::copy(rewards.begin(), rewards.end(), out.mutable_data());
     return out;
   }
 
   /// The full state (render()): arrays and per-UAV lists.
   py::dict StateDict() const {
     py::dict d;
-    const core::EpisodeState& s = state_;
+    const core::EpisodeState& s = core_.state();
     d["seed"] = s.seed;
     d["episode"] = s.episode;
     d["t"] = s.t;
-    d["time_s"] = s.t * model_->config().dt;
+    d["time_s"] = s.t * core_.model().config().dt;
     d["done"] = s.done;
     std::vector<core::Vec3> p, v, start, dest, np, nv, nw;
     py::list status, mission, collision;
@@ -290,24 +249,8 @@ class Env {
   }
 
  private:
-  void RequireSteppable() const {
-    if (!has_reset()) throw std::logic_error("step: call reset() first");
-    if (state_.done) throw std::logic_error("step: the episode has ended (no active agents): call reset()");
-  }
-
-  static std::string ShapeOf(const py::handle& h) {
-    if (!py::hasattr(h, "shape")) return std::string("a ") + std::string(py::str(py::type::of(h).attr("__name__")));
-    return "shape " + std::string(py::str(h.attr("shape")));
-  }
-
-  static void CheckFinite(const core::Vec3& a, const std::string& who) {
-    if (!std::isfinite(a.x()) || !std::isfinite(a.y()) || !std::isfinite(a.z())) {
-      throw std::invalid_argument("step: action for '" + who + "' is not finite: [" + Num(a.x()) + ", " +
-                                  Num(a.y()) + ", " + Num(a.z()) + "]");
-    }
-  }
-
-  core::Vec3 ReadAction(const py::handle& value, const std::string& who) const {
+  /// A Python value as an action of 3 numbers (its finiteness is EnvCore's check).
+  static core::Vec3 ReadAction(const py::handle& value, const std::string& who) {
     py::array_t<double, py::array::c_style | py::array::forcecast> a;
     try {
       a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(value);
@@ -320,29 +263,11 @@ class Env {
                                   ShapeOf(value));
     }
     const double* d = a.data();
-    const core::Vec3 v(d[0], d[1], d[2]);
-    CheckFinite(v, who);
-    return v;
+    return core::Vec3(d[0], d[1], d[2]);
   }
 
-  std::string ActiveList() const {
-    std::string s;
-    for (int i = 0; i < static_cast<int>(state_.uavs.size()); ++i) {
-      if (state_.uavs[i].active()) s += (s.empty() ? "" : ", ") + names_[i];
-    }
-    return s.empty() ? "none" : s;
-  }
-
-  ModelPtr model_;
-  ObservationLayout layout_;
-  core::EpisodeState state_;
-  core::StepResult result_;
-  mutable core::Observation scratch_;
-  std::vector<core::Vec3> actions_;
-  std::vector<std::string> names_;
+  EnvCore core_;
   std::vector<py::str> py_names_;
-  std::unordered_map<std::string, int> index_;
-  std::int64_t generation_ = 0;
 };
 
 /// n environments stepped in C++ into preallocated numpy arrays.
@@ -702,8 +627,8 @@ PYBIND11_MODULE(_vertiport, m) {
       .def("agents", &Env::Agents)
       .def("state", &Env::StateDict)
       .def("last_rewards", &Env::LastRewards)
-      .def_property_readonly("layout", [](const Env& e) { return LayoutDict(e.layout()); })
-      .def_property_readonly("names", &Env::names)
+      .def_property_readonly("layout", [](const Env& e) { return LayoutDict(e.core().layout()); })
+      .def_property_readonly("names", [](const Env& e) { return e.core().names(); })
       .def_property_readonly("model", [](const Env& e) { return std::const_pointer_cast<Model>(e.model_ptr()); })
       .def_property_readonly("done", [](const Env& e) { return e.state().done; })
       .def_property_readonly("t", [](const Env& e) { return e.state().t; })
