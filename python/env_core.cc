@@ -1,6 +1,12 @@
 #include "python/env_core.h"
 
 #include "base/config_reader.h"
+#include "controllers/controllers.h"
+#include "core/run_directory.h"
+#include "safety/safety_layer.h"
+#include "safety/safety_spec.h"
+
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -173,6 +179,113 @@ std::string EnvCore::ActiveList() const {
   std::string s;
   for (int i : ActiveUavs()) s += (s.empty() ? "" : ", ") + names_[i];
   return s.empty() ? "none" : s;
+}
+
+bool EpisodeTracker::NewEpisode(const EnvCore& e) {
+  if (&e == env && e.generation() == generation) return false;
+  env = &e;
+  generation = e.generation();
+  return true;
+}
+
+void RequireSameModel(const EnvCore& env, const EnvCore::ModelPtr& model, const char* who) {
+  if (env.model_ptr() != model) {
+    throw std::invalid_argument(std::string(who) +
+                                ": made for another environment's scenario; create it with this env");
+  }
+  if (!env.has_reset()) throw std::logic_error(std::string(who) + ": call env.reset() first");
+}
+
+// The binary's registry and safety decorator (controllers/controllers.h, safety::WithSafety).
+ControllerCore::ControllerCore(const std::string& name, const EnvCore& env, const std::string& safety)
+    : model_(env.model_ptr()),
+      controller_(safety::WithSafety(controllers::Registry().Make(name, *model_), safety)) {
+  actions_.assign(model_->config().num_uavs, core::Vec3::Zero());
+}
+
+ControllerCore::~ControllerCore() = default;
+
+const std::vector<core::Vec3>& ControllerCore::Act(const EnvCore& env) {
+  RequireSameModel(env, model_, "controller.act");
+  if (tracker_.NewEpisode(env)) controller_->BeginEpisode(*model_, env.state());
+  for (core::Vec3& a : actions_) a.setZero();
+  controller_->Act(*model_, env.state(), nullptr, &actions_);
+  return actions_;
+}
+
+void ControllerCore::EndEpisode(const EnvCore& env) {
+  RequireSameModel(env, model_, "controller.end_episode");
+  controller_->EndEpisode(*model_, env.state());
+}
+
+std::string ControllerCore::StatsJson() const {
+  nlohmann::json j = nlohmann::json::object();
+  controller_->WriteStats(&j);
+  return j.dump();
+}
+
+std::string ControllerCore::name() const { return controller_->name(); }
+
+std::string ControllerCore::placement() const { return core::ToString(controller_->placement()); }
+
+namespace {
+// The layer needs an inner controller; this one is never asked to act.
+class Proposed : public core::Controller {
+ public:
+  std::string name() const override { return "python"; }
+  // A Python policy flies the environment's observations: onboard.
+  core::Placement placement() const override { return core::Placement::kOnboard; }
+  void Act(const core::Model&, const core::EpisodeState&, const core::Observation*,
+           std::vector<core::Vec3>*) override {}
+};
+}  // namespace
+
+SafetyFilterCore::SafetyFilterCore(const EnvCore& env, const std::string& safety) : model_(env.model_ptr()) {
+  const auto config = safety::ParseSafetySpec(safety);
+  if (!config) throw io::ConfigError("SafetyFilter: safety 'none' filters nothing");
+  layer_ = std::make_unique<safety::SafetyLayer>(std::make_unique<Proposed>(), *config);
+}
+
+SafetyFilterCore::~SafetyFilterCore() = default;
+
+void SafetyFilterCore::RequireEnv(const EnvCore& env) const { RequireSameModel(env, model_, "SafetyFilter.filter"); }
+
+int SafetyFilterCore::num_uavs() const { return model_->config().num_uavs; }
+
+void SafetyFilterCore::Filter(const EnvCore& env, const double* proposed, double* safe, bool* modified) {
+  RequireEnv(env);
+  if (tracker_.NewEpisode(env)) layer_->BeginEpisode(*model_, env.state());
+  for (int i = 0; i < num_uavs(); ++i) {
+    const core::Vec3 nominal(proposed[3 * i], proposed[3 * i + 1], proposed[3 * i + 2]);
+    core::Vec3 applied = nominal;
+    if (env.state().uavs[i].active()) applied = layer_->Project(*model_, env.state(), i, nominal).action;
+    for (int k = 0; k < 3; ++k) safe[3 * i + k] = applied[k];
+    modified[i] = !(applied == nominal);
+  }
+}
+
+std::string SafetyFilterCore::StatsJson() const {
+  nlohmann::json j = nlohmann::json::object();
+  layer_->stats().WriteJson(&j);
+  return j.dump();
+}
+
+void RunAccumulatorCore::AddEpisode(const EnvCore& env) {
+  const core::EpisodeState& s = env.state();
+  if (!s.done) throw std::logic_error("RunAccumulator.add_episode: the episode has not ended");
+  core::AppendMissionRecords(env.model(), s, &run_.missions);
+  double total = 0.0;
+  for (const core::UavState& u : s.uavs) total += u.episode_reward;
+  run_.episode_rewards.push_back(total);
+  run_.env_steps += s.t;
+  run_.non_finite_actions += s.non_finite_actions;
+  model_ = env.model_ptr();
+}
+
+std::string RunAccumulatorCore::SummaryJson() const {
+  nlohmann::json j;
+  core::WriteSummaryMetrics(run_, model_.get(), &j);
+  return j.dump();
 }
 
 Batch::Batch(const core::Model& model, std::uint64_t seed, int num_envs,

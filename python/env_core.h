@@ -1,7 +1,8 @@
 #pragma once
 /// The plain C++ half of the Python module (no pybind11 here): scenario overrides, the padded
 /// set-observation layout shared by ParallelEnv and VectorEnv, the environment behind ParallelEnv
-/// (EnvCore) and the batch that VectorEnv steps into caller-owned (numpy) buffers. module.cc
+/// (EnvCore), the controllers, safety filter and run summary driven from Python, and the batch
+/// that VectorEnv steps into caller-owned (numpy) buffers. module.cc
 /// only converts between these and Python objects.
 ///
 /// Padded observation of one UAV, float32, D = 9 + 16 K values with K = max_entities
@@ -11,7 +12,9 @@
 ///   [9 + 15 K, D)     entity mask: 1 for a real row, 0 for padding
 /// Entities beyond K (only when max_entities is capped) are dropped, farthest first.
 
+#include "core/controller.h"
 #include "core/observation.h"
+#include "core/runner.h"
 #include "core/scenario.h"
 #include "core/simulator.h"
 #include "core/vector_env.h"
@@ -21,6 +24,10 @@
 #include <string>
 #include <unordered_map>
 #include <vector>
+
+namespace vp::safety {
+class SafetyLayer;
+}
 
 namespace vp::python {
 
@@ -119,6 +126,81 @@ class EnvCore {
   std::vector<std::string> names_;
   std::unordered_map<std::string, int> index_;
   std::int64_t generation_ = 0;
+};
+
+/// Which episode of which EnvCore a stateful controller or filter saw last, so that
+/// BeginEpisode runs exactly once per episode.
+struct EpisodeTracker {
+  const EnvCore* env = nullptr;
+  std::int64_t generation = -1;
+  bool NewEpisode(const EnvCore& e);
+};
+
+/// Throws std::invalid_argument "<who>: made for another environment's scenario; ..." unless
+/// `env` flies `model`, std::logic_error before its first reset.
+void RequireSameModel(const EnvCore& env, const EnvCore::ModelPtr& model, const char* who);
+
+/// A controller of the registry (controllers/controllers.h) flying an EnvCore, optionally inside
+/// the safety layer: Python's Controller.
+class ControllerCore {
+ public:
+  /// `safety`: the spec of `vertiport run --safety` ("none", "ipopt,braking_decel=0.5", ...).
+  ControllerCore(const std::string& name, const EnvCore& env, const std::string& safety);
+  ~ControllerCore();
+  /// The commands for every UAV of `env`'s state (zero for inactive ones); the first call of an
+  /// episode begins it for the controller.
+  const std::vector<core::Vec3>& Act(const EnvCore& env);
+  void EndEpisode(const EnvCore& env);
+  /// The controller's stats as summary.json's `controller_stats` (JSON text).
+  std::string StatsJson() const;
+  std::string name() const;
+  std::string placement() const;
+
+ private:
+  EnvCore::ModelPtr model_;
+  std::unique_ptr<core::Controller> controller_;
+  std::vector<core::Vec3> actions_;
+  EpisodeTracker tracker_;
+};
+
+/// The safety layer over actions proposed from Python: Python's SafetyFilter.
+class SafetyFilterCore {
+ public:
+  /// `safety`: a spec of `vertiport run --safety` other than "none" (io::ConfigError for
+  /// "none"). The proposing policy is unknown to the layer: it senses the scenario's
+  /// `sensing_range` unless the spec says.
+  SafetyFilterCore(const EnvCore& env, const std::string& safety);
+  ~SafetyFilterCore();
+  /// RequireSameModel for "SafetyFilter.filter".
+  void RequireEnv(const EnvCore& env) const;
+  /// `proposed` and `safe`: num_uavs x 3 rows; rows of inactive UAVs are copied. `modified[i]`:
+  /// the layer changed UAV i's action.
+  void Filter(const EnvCore& env, const double* proposed, double* safe, bool* modified);
+  /// The layer's stats (`safety_stats`, JSON text).
+  std::string StatsJson() const;
+  int num_uavs() const;
+
+ private:
+  EnvCore::ModelPtr model_;
+  std::unique_ptr<safety::SafetyLayer> layer_;
+  EpisodeTracker tracker_;
+};
+
+/// Mission records of finished episodes, summarised by the same code as `vertiport run`
+/// (core/run_directory.h): Python's RunAccumulator.
+class RunAccumulatorCore {
+ public:
+  /// Throws std::logic_error if `env`'s episode has not ended.
+  void AddEpisode(const EnvCore& env);
+  void AddLimitSteps(std::int64_t n) { run_.limit_exceeded_steps += n; }
+  void SetWallTime(double s) { run_.wall_time_s = s; }
+  /// summary.json's metrics (JSON text).
+  std::string SummaryJson() const;
+  const std::vector<core::MissionRecord>& missions() const { return run_.missions; }
+
+ private:
+  core::RunResult run_;
+  EnvCore::ModelPtr model_;
 };
 
 /// Bits of the per-step event flags.

@@ -3,13 +3,8 @@
 // evaluation loop on top of the classes bound here.
 
 #include "base/config_reader.h"
-#include "core/metrics.h"
-#include "core/run_directory.h"
-#include "core/runner.h"
-#include "core/simulator.h"
 #include "controllers/controllers.h"
-#include "safety/safety_layer.h"
-#include "safety/safety_spec.h"
+#include "core/simulator.h"
 #include "python/env_core.h"
 
 #include <nlohmann/json.hpp>
@@ -353,149 +348,57 @@ class VectorEnvBinding {
   std::mutex stepping_;
 };
 
-/// Tracks which episode of which Env a stateful controller or filter saw last, so that
-/// BeginEpisode runs exactly once per episode.
-struct EpisodeTracker {
-  const Env* env = nullptr;
-  std::int64_t generation = -1;
-  bool NewEpisode(const Env& e) {
-    if (&e == env && e.generation() == generation) return false;
-    env = &e;
-    generation = e.generation();
-    return true;
-  }
-};
-
-void RequireSameModel(const Env& env, const ModelPtr& model, const char* who) {
-  if (env.model_ptr() != model) {
-    throw std::invalid_argument(std::string(who) +
-                                ": made for another environment's scenario; create it with this env");
-  }
-  if (!env.has_reset()) throw std::logic_error(std::string(who) + ": call env.reset() first");
-}
-
+/// Python's Controller over ControllerCore.
 class ControllerBinding {
  public:
-  /// `safety`: the spec of `vertiport run --safety` ("none", "ipopt,braking_decel=0.5", ...).
-  /// The binary's registry and safety decorator (controllers/controllers.h, safety::WithSafety).
   ControllerBinding(const std::string& name, const Env& env, const std::string& safety)
-      : model_(env.model_ptr()),
-        controller_(safety::WithSafety(controllers::Registry().Make(name, *model_), safety)) {
-    actions_.assign(model_->config().num_uavs, core::Vec3::Zero());
-  }
-
-  py::array_t<double> Act(const Env& env) {
-    RequireSameModel(env, model_, "controller.act");
-    if (tracker_.NewEpisode(env)) controller_->BeginEpisode(*model_, env.state());
-    for (core::Vec3& a : actions_) a.setZero();
-    controller_->Act(*model_, env.state(), nullptr, &actions_);
-    return Vec3Rows(actions_);
-  }
-
-  void EndEpisode(const Env& env) {
-    RequireSameModel(env, model_, "controller.end_episode");
-    controller_->EndEpisode(*model_, env.state());
-  }
-
-  std::string Stats() const {
-    nlohmann::json j = nlohmann::json::object();
-    controller_->WriteStats(&j);
-    return j.dump();
-  }
-  std::string name() const { return controller_->name(); }
-  std::string placement() const { return core::ToString(controller_->placement()); }
+      : core_(name, env.core(), safety) {}
+  py::array_t<double> Act(const Env& env) { return Vec3Rows(core_.Act(env.core())); }
+  void EndEpisode(const Env& env) { core_.EndEpisode(env.core()); }
+  std::string Stats() const { return core_.StatsJson(); }
+  std::string name() const { return core_.name(); }
+  std::string placement() const { return core_.placement(); }
 
  private:
-  ModelPtr model_;
-  std::unique_ptr<core::Controller> controller_;
-  std::vector<core::Vec3> actions_;
-  core::Observation observation_;
-  EpisodeTracker tracker_;
+  ControllerCore core_;
 };
 
-/// The safety layer over actions proposed from Python.
+/// Python's SafetyFilter over SafetyFilterCore.
 class SafetyFilterBinding {
  public:
-  /// The layer needs an inner controller; this one is never asked to act.
-  class Proposed : public core::Controller {
-   public:
-    std::string name() const override { return "python"; }
-    /// A Python policy flies the environment's observations: onboard.
-    core::Placement placement() const override { return core::Placement::kOnboard; }
-    void Act(const core::Model&, const core::EpisodeState&, const core::Observation*,
-             std::vector<core::Vec3>*) override {}
-  };
-
-  /// `safety`: a spec of `vertiport run --safety` other than "none". The proposing policy is
-  /// unknown to the layer: it senses the scenario's `sensing_range` unless the spec says.
-  SafetyFilterBinding(const Env& env, const std::string& safety) : model_(env.model_ptr()) {
-    const auto config = safety::ParseSafetySpec(safety);
-    if (!config) throw io::ConfigError("SafetyFilter: safety 'none' filters nothing");
-    layer_ = std::make_unique<safety::SafetyLayer>(std::make_unique<Proposed>(), *config);
-  }
+  SafetyFilterBinding(const Env& env, const std::string& safety) : core_(env.core(), safety) {}
 
   /// Returns (safe actions (U, 3), modified (U,) bool); rows of inactive UAVs are copied.
   py::tuple Filter(const Env& env, const py::handle& proposed) {
-    RequireSameModel(env, model_, "SafetyFilter.filter");
-    const int n = model_->config().num_uavs;
+    core_.RequireEnv(env.core());
+    const int n = core_.num_uavs();
     auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(proposed);
     if (!a || a.ndim() != 2 || a.shape(0) != n || a.shape(1) != 3) {
       PyErr_Clear();
       throw std::invalid_argument("SafetyFilter.filter: actions must have shape (" + std::to_string(n) + ", 3)");
     }
-    if (tracker_.NewEpisode(env)) layer_->BeginEpisode(*model_, env.state());
     py::array_t<double> out({py::ssize_t{n}, py::ssize_t{3}});
     py::array_t<bool> modified(n);
-    auto in = a.unchecked<2>();
-    auto o = out.mutable_unchecked<2>();
-    auto m = modified.mutable_unchecked<1>();
-    for (int i = 0; i < n; ++i) {
-      core::Vec3 nominal(in(i, 0), in(i, 1), in(i, 2));
-      core::Vec3 applied = nominal;
-      if (env.state().uavs[i].active()) applied = layer_->Project(*model_, env.state(), i, nominal).action;
-      for (int k = 0; k < 3; ++k) o(i, k) = applied[k];
-      m(i) = !(applied == nominal);
-    }
+    core_.Filter(env.core(), a.data(), out.mutable_data(), modified.mutable_data());
     return py::make_tuple(out, modified);
   }
 
-  std::string Stats() const {
-    nlohmann::json j = nlohmann::json::object();
-    layer_->stats().WriteJson(&j);
-    return j.dump();
-  }
+  std::string Stats() const { return core_.StatsJson(); }
 
  private:
-  ModelPtr model_;
-  std::unique_ptr<safety::SafetyLayer> layer_;
-  EpisodeTracker tracker_;
+  SafetyFilterCore core_;
 };
 
-/// Mission records of finished episodes, summarised by the same code as `vertiport run`.
+/// Python's RunAccumulator over RunAccumulatorCore.
 class RunAccumulator {
  public:
-  void AddEpisode(const Env& env) {
-    const core::EpisodeState& s = env.state();
-    if (!s.done) throw std::logic_error("RunAccumulator.add_episode: the episode has not ended");
-    core::AppendMissionRecords(env.model(), s, &run_.missions);
-    double total = 0.0;
-    for (const core::UavState& u : s.uavs) total += u.episode_reward;
-    run_.episode_rewards.push_back(total);
-    run_.env_steps += s.t;
-    run_.non_finite_actions += s.non_finite_actions;
-    model_ = env.model_ptr();
-  }
-  void AddLimitSteps(std::int64_t n) { run_.limit_exceeded_steps += n; }
-  void SetWallTime(double s) { run_.wall_time_s = s; }
-
-  std::string SummaryJson() const {
-    nlohmann::json j;
-    core::WriteSummaryMetrics(run_, model_.get(), &j);
-    return j.dump();
-  }
+  void AddEpisode(const Env& env) { core_.AddEpisode(env.core()); }
+  void AddLimitSteps(std::int64_t n) { core_.AddLimitSteps(n); }
+  void SetWallTime(double s) { core_.SetWallTime(s); }
+  std::string SummaryJson() const { return core_.SummaryJson(); }
   py::list Missions() const {
     py::list out;
-    for (const core::MissionRecord& m : run_.missions) {
+    for (const core::MissionRecord& m : core_.missions()) {
       py::dict d;
       d["episode"] = m.episode;
       d["uav"] = m.uav;
@@ -513,8 +416,7 @@ class RunAccumulator {
   }
 
  private:
-  core::RunResult run_;
-  ModelPtr model_;
+  RunAccumulatorCore core_;
 };
 
 py::dict LayoutDict(const ObservationLayout& l) {
