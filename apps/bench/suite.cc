@@ -33,10 +33,23 @@ std::string ResolveController(const std::string& name, const core::ControllerSpe
   return spec.prefix + Resolve(name.substr(spec.prefix.size()), suite_file);
 }
 
+using K = io::ParamKind;
+using Param = io::Param<SuiteConfig>;
+
+constexpr std::int64_t kMaxCount = 1000000;
+const char kCountRule[] = "must be in [1, 1000000]";
+
 std::int64_t ReadCount(io::MapReader* r, const std::string& key, std::int64_t value) {
-  int v = static_cast<int>(value);
-  r->Read(key, &v, 1, 1000000);
+  long long v = value;
+  r->Read(key, &v, [](long long x) { return x >= 1 && x <= kMaxCount; }, kCountRule);
   return v;
+}
+
+// An episode count in [1, 1000000].
+Param Count(const char* name, std::int64_t SuiteConfig::*member, const char* doc) {
+  Param p = io::Field(name, K::kInt64, "episodes", 1, false, double(kMaxCount), false, member, doc, kCountRule);
+  p.bounds = "[1, 1000000]";
+  return p;
 }
 
 // One axis value, read as a number and applied with the axis' bounds.
@@ -62,18 +75,37 @@ void CheckCell(const ScenarioVariant& cell, const geometry::VertiportStructure& 
 
 }  // namespace
 
+const std::vector<Param>& SuiteParams() {
+  static const std::vector<Param> params = [] {
+    Param scenario = io::Field("scenario", K::kText, "", 0, false, 0, false, &SuiteConfig::scenario,
+                               "base scenario file (relative to the suite file)");
+    scenario.required = true;
+    Param sweep = Count("sweep_episodes", &SuiteConfig::sweep_episodes,
+                        "episodes of each sweep cell and point (default: episodes)");
+    sweep.get = [](const SuiteConfig& c) {
+      return nlohmann::json(c.sweep_episodes > 0 ? c.sweep_episodes : c.episodes);
+    };
+    return std::vector<Param>{
+        scenario,
+        Count("episodes", &SuiteConfig::episodes, "episodes of each base cell (paper Table II)"),
+        sweep,
+        Count("block_episodes", &SuiteConfig::block_episodes,
+              "episodes per work unit: what MPI ranks share; the numbers do not depend on it"),
+        io::Field("seed", K::kUint64, "", 0, false, 0, false, &SuiteConfig::seed,
+                  "seed of every cell's episodes (cell k flies episodes 0, 1, ... of it)"),
+    };
+  }();
+  return params;
+}
+
 Suite LoadSuite(const std::string& path, const core::ControllerRegistry& registry,
                 std::int64_t episodes_override) {
   io::MapReader top(io::LoadYamlFile(path), path);
   Suite s;
   s.file = path;
-  std::string scenario;
-  top.Require("scenario", &scenario);
-  s.scenario = Resolve(scenario, path);
-  s.episodes = ReadCount(&top, "episodes", s.episodes);
-  s.sweep_episodes = top.Has("sweep_episodes") ? ReadCount(&top, "sweep_episodes", s.episodes) : s.episodes;
-  s.block_episodes = ReadCount(&top, "block_episodes", s.block_episodes);
-  top.Read("seed", &s.seed);
+  io::ReadParams(SuiteParams(), &top, static_cast<SuiteConfig*>(&s));
+  s.scenario = Resolve(s.scenario, path);
+  if (s.sweep_episodes == 0) s.sweep_episodes = s.episodes;
 
   if (!top.Has("controllers")) top.Fail("controllers", "is required but missing");
   const YAML::Node list = top.Node("controllers");

@@ -18,6 +18,7 @@
 ///   - {uav.count: 8, nce.count: 16, link.latency_ms: 100}
 /// ```
 
+#include "base/param_table.h"
 #include "core/controller_registry.h"
 #include "core/scenario.h"
 
@@ -48,13 +49,23 @@ struct ScenarioVariant {
   bool all_controllers = false;  ///< the base: every controller; otherwise the sweep ones
 };
 
-struct Suite {
-  std::string file;
-  std::string scenario;  ///< resolved path of the base scenario
-  std::int64_t episodes = 100;
-  std::int64_t sweep_episodes = 100;
+/// The top-level scalar fields of a suite file, each declared once in SuiteParams() (name,
+/// bounds, meaning): the reader, its messages and the help text come from that table.
+struct SuiteConfig {
+  std::string scenario;  ///< the base scenario as written; LoadSuite resolves it (Suite::scenario)
+  std::int64_t episodes = 100;       ///< per base cell
+  std::int64_t sweep_episodes = 0;   ///< per sweep cell and point; 0: as `episodes`
   std::uint64_t seed = 1;
   std::int64_t block_episodes = 10;  ///< episodes per work unit (what MPI ranks share)
+};
+
+/// The table of SuiteConfig's fields, in the order they are read (`vertiport params`).
+const std::vector<io::Param<SuiteConfig>>& SuiteParams();
+
+/// A loaded suite: its scalar fields (`scenario` the resolved path of the base scenario,
+/// `sweep_episodes` the count the sweep cells fly), controllers and cells.
+struct Suite : SuiteConfig {
+  std::string file;
   std::vector<SuiteController> controllers;
   std::vector<ScenarioVariant> variants;  ///< base first, then each axis value, then each point
 };

@@ -131,6 +131,57 @@ TEST_F(SuiteTest, BadSuitesNameFileAndField) {
               "controllers: no controller has sweeps: true");
 }
 
+TEST_F(SuiteTest, ScalarFieldsComeFromTheParamTable) {
+  EXPECT_EQ(io::ParamNames(SuiteParams()),
+            (std::vector<std::string>{"scenario", "episodes", "sweep_episodes", "block_episodes", "seed"}));
+  const Suite defaults = LoadSuite(Write(kControllers), Registry());
+  const SuiteConfig table_defaults;
+  EXPECT_EQ(defaults.episodes, table_defaults.episodes);
+  EXPECT_EQ(defaults.sweep_episodes, defaults.episodes);  // absent: as episodes
+  EXPECT_EQ(defaults.block_episodes, table_defaults.block_episodes);
+  EXPECT_EQ(defaults.seed, table_defaults.seed);
+  const Suite s = LoadSuite(Write(std::string("episodes: 7\nblock_episodes: 2\nseed: 18446744073709551615\n") + kControllers),
+                            Registry());
+  EXPECT_EQ(s.episodes, 7);
+  EXPECT_EQ(s.sweep_episodes, 7);
+  EXPECT_EQ(s.block_episodes, 2);
+  EXPECT_EQ(s.seed, 18446744073709551615u);
+  // The help of `vertiport params`: bounds and the default of sweep_episodes (as episodes).
+  const std::string help = io::ParamsHelp(SuiteParams(), SuiteConfig{});
+  EXPECT_NE(help.find("  episodes [episodes] in [1, 1000000], default 100: "), std::string::npos) << help;
+  EXPECT_NE(help.find("  sweep_episodes [episodes] in [1, 1000000], default 100: "), std::string::npos) << help;
+  // Messages "<file>: <field>: value '<v>' <rule>".
+  ExpectError("controllers:\n  - {controller: potential}\nepisodes: 0\n", "episodes: value '0' must be in \\[1, 1000000\\]$");
+  ExpectError(std::string(kControllers) + "sweep_episodes: 1000001\n", "sweep_episodes: value '1000001' must be in \\[1, 1000000\\]$");
+  ExpectError(std::string(kControllers) + "block_episodes: many\n", "block_episodes: expected an integer, got 'many'$");
+  ExpectError(std::string(kControllers) + "seed: -1\n", "seed: expected a non-negative integer");
+  const std::string path = (dir_ / "suites" / "no_scenario.yaml").string();
+  std::ofstream(path) << kControllers;
+  try {
+    LoadSuite(path, Registry());
+    ADD_FAILURE() << "a suite without scenario loaded";
+  } catch (const io::ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": scenario: is required but missing");
+  }
+}
+
+// Every suite shipped in data/suites/ loads (learned families stand in: they are not made).
+TEST_F(SuiteTest, ShippedSuitesLoad) {
+  core::ControllerRegistry r;
+  planners::AddClassicalControllers(&r);
+  r.Add({"dream:", "dream:<policy file>", "test", nullptr});
+  r.Add({"nno:", "nno:<policy file>", "test", nullptr});
+  int loaded = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(std::string(VP_SOURCE_DIR) + "/data/suites")) {
+    if (entry.path().extension() != ".yaml") continue;
+    const Suite s = LoadSuite(entry.path().string(), r);
+    EXPECT_FALSE(s.controllers.empty()) << entry.path();
+    EXPECT_GE(s.sweep_episodes, 1) << entry.path();
+    ++loaded;
+  }
+  EXPECT_GE(loaded, 1);
+}
+
 TEST_F(SuiteTest, AxisTableCoversTheIssueAxes) {
   for (const char* name : {"uav.count", "nce.count", "nce.speed", "link.latency_ms", "link.jitter_ms", "link.loss"}) {
     const ScenarioAxis* axis = FindScenarioAxis(name);
