@@ -3,6 +3,7 @@
 // from the parameter table the readers themselves use; `--markdown` prints the table the docs
 // carry (scripts/docs-tables.py writes it into docs/ and its test checks it is current).
 
+#include "apps/bench/suite.h"
 #include "apps/command.h"
 #include "base/param_table.h"
 #include "core/scenario.h"
@@ -32,6 +33,7 @@ std::map<std::string, std::string (*)()> Tables() {
       {"scenario", &core::ScenarioParamsMarkdown},
       {"safety", &safety::SafetyParamsMarkdown},
       {"ompl", &planners::OmplParamsMarkdown},
+      {"suite", [] { return io::ParamsMarkdown(bench::SuiteParams(), {{"default", bench::SuiteConfig()}}); }},
   };
 #ifdef VP_WITH_LEARNING
   tables["train"] = [] { return io::ParamsMarkdown(learning::TrainParams(), {{"default", learning::TrainConfig()}}); };
