@@ -17,7 +17,7 @@ BcReport BehaviourClone(PolicyNet& net, const DemoSet& demos, const TrainConfig&
   if (demos.size() == 0) return report;
   if (update_normalizer) net->UpdateNormalizer(MakeBatch(demos.obs));
   const std::vector<torch::Tensor> params = net->parameters();
-  torch::optim::Adam opt(params, torch::optim::AdamOptions(config.bc_learning_rate));
+  ShardedAdam opt(params, torch::optim::AdamOptions(config.bc_learning_rate), config.threads);
   std::vector<int> order(demos.size());
   std::iota(order.begin(), order.end(), 0);
   const PolicyInputBuilder input_builder(net);  // the statistics do not move while fitting
@@ -46,7 +46,7 @@ BcReport BehaviourClone(PolicyNet& net, const DemoSet& demos, const TrainConfig&
         if (plan.count() > 1) loss = loss * (double(e - b) / double(rows.size()));
         grads[k] = Gradients(loss, params);
       });
-      StepOptimiser(opt, params, grads, config.max_grad_norm * 10.0);
+      opt.Step(grads, config.max_grad_norm * 10.0);
       for (int k = 0; k < plan.count(); ++k) sum += losses[k] * plan.size(k);
       count += rows.size();
     }

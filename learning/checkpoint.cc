@@ -34,23 +34,16 @@ const char* const kCheckpointFiles[] = {"model.pt", "optimizer.pt", "critic_opti
 //   parameter's shape and type.
 constexpr std::int64_t kAdamFormat = 1;
 
-const torch::optim::AdamParamState* AdamStateOf(const torch::optim::Adam& opt, const torch::Tensor& p) {
-  const auto it = opt.state().find(c10::guts::to_string(p.unsafeGetTensorImpl()));
-  return it == opt.state().end() ? nullptr : static_cast<const torch::optim::AdamParamState*>(it->second.get());
-}
-
-std::string SerializeAdam(const torch::optim::Adam& opt) {
-  TORCH_INTERNAL_ASSERT(opt.param_groups().size() == 1);
-  const auto& group = opt.param_groups()[0];
-  const auto& o = static_cast<const torch::optim::AdamOptions&>(group.options());
+std::string SerializeAdam(const ShardedAdam& opt) {
+  const torch::optim::AdamOptions& o = opt.options();
   auto m = std::make_shared<torch::nn::Module>();
-  const std::vector<torch::Tensor>& params = group.params();
+  const std::vector<torch::Tensor>& params = opt.params();
   m->register_buffer("format", torch::tensor({kAdamFormat, static_cast<std::int64_t>(params.size()),
                                               std::int64_t(o.amsgrad() ? 1 : 0)}));
   m->register_buffer("options", torch::tensor({o.lr(), std::get<0>(o.betas()), std::get<1>(o.betas()),
                                                o.eps(), o.weight_decay()}, torch::kFloat64));
   for (std::size_t i = 0; i < params.size(); ++i) {
-    const torch::optim::AdamParamState* st = AdamStateOf(opt, params[i]);
+    const torch::optim::AdamParamState* st = opt.StateOf(i);
     if (!st) continue;  // no step taken for this parameter yet
     const std::string n = std::to_string(i);
     m->register_buffer("step_" + n, torch::tensor({static_cast<std::int64_t>(st->step())}));
@@ -65,7 +58,7 @@ std::string SerializeAdam(const torch::optim::Adam& opt) {
 
 // Restores SerializeAdam's file (`where` names it) into a freshly built `opt` of the same
 // parameters, every tensor's shape, type and values checked before anything is allocated or set.
-void RestoreAdam(const std::string& where, const std::string& bytes, torch::optim::Adam& opt) {
+void RestoreAdam(const std::string& where, const std::string& bytes, ShardedAdam& opt) {
   const std::map<std::string, StoredTensor> file = ReadArchiveTensors(where, bytes);
   auto fail = [&where](const std::string& tensor, const std::string& what) {
     throw io::ConfigError(where + ": " + tensor + ": " + what);
@@ -83,9 +76,7 @@ void RestoreAdam(const std::string& where, const std::string& bytes, torch::opti
     if (!AllFinite(t)) fail(name, "holds NaN or infinite values");
     return &t;
   };
-  TORCH_INTERNAL_ASSERT(opt.param_groups().size() == 1);
-  auto& group = opt.param_groups()[0];
-  const std::vector<torch::Tensor>& params = group.params();
+  const std::vector<torch::Tensor>& params = opt.params();
   const StoredTensor* format = get("format", StoredType::kInt64, {3});
   if (!format) fail("format", "missing (not an optimiser state of this version; start a new run)");
   const std::vector<std::int64_t> f = Elements<std::int64_t>(*format);
@@ -150,17 +141,19 @@ void RestoreAdam(const std::string& where, const std::string& bytes, torch::opti
     if (!t.bytes.empty()) std::memcpy(out.data_ptr(), t.bytes.data(), t.bytes.size());
     return out;
   };
-  opt.state().clear();
+  std::vector<std::unique_ptr<torch::optim::AdamParamState>> states(params.size());
   for (const Entry& e : entries) {
     auto st = std::make_unique<torch::optim::AdamParamState>();
     st->step(e.step);
     st->exp_avg(tensor(*e.exp_avg));
     st->exp_avg_sq(tensor(*e.exp_avg_sq));
     if (e.max_exp_avg_sq) st->max_exp_avg_sq(tensor(*e.max_exp_avg_sq));
-    opt.state()[c10::guts::to_string(params[e.param].unsafeGetTensorImpl())] = std::move(st);
+    states[e.param] = std::move(st);
   }
-  auto& options_out = static_cast<torch::optim::AdamOptions&>(group.options());
-  options_out.lr(o[0]).betas({o[1], o[2]}).eps(o[3]).weight_decay(o[4]).amsgrad(amsgrad);
+  opt.SetStates(std::move(states));
+  torch::optim::AdamOptions saved = opt.options();
+  saved.lr(o[0]).betas({o[1], o[2]}).eps(o[3]).weight_decay(o[4]).amsgrad(amsgrad);
+  opt.SetOptions(saved);
 }
 
 std::string StateJson(const core::Rng& rng, const TrainerState& st) {
@@ -190,8 +183,8 @@ std::string StateJson(const core::Rng& rng, const TrainerState& st) {
 }
 
 
-void RestoreState(const io::NamedFiles& files, const std::string& where, PolicyNet& net, torch::optim::Adam& opt,
-                  torch::optim::Adam& critic_opt, core::Rng* rng, TrainerState* st) {
+void RestoreState(const io::NamedFiles& files, const std::string& where, PolicyNet& net, ShardedAdam& opt,
+                  ShardedAdam& critic_opt, core::Rng* rng, TrainerState* st) {
   auto fail = [](const std::string& at, const std::string& what) {
     throw io::ConfigError(at + ": " + what);
   };

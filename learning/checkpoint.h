@@ -9,6 +9,7 @@
 #include "base/moments.h"
 #include "base/rng.h"
 #include "learning/behaviour_cloning.h"
+#include "learning/data_parallel.h"
 #include "learning/policy_net.h"
 
 #include <torch/torch.h>
@@ -50,8 +51,8 @@ struct TrainerState {
 /// What a checkpoint holds, by reference: Save reads it, Restore writes it.
 struct TrainerParts {
   PolicyNet& net;
-  torch::optim::Adam& opt;
-  torch::optim::Adam& critic_opt;
+  ShardedAdam& opt;
+  ShardedAdam& critic_opt;
   core::Rng& rng;
   TrainerState& state;
   DemoSet& dagger_data;  ///< demonstrations and DAgger labels so far (no file when empty)

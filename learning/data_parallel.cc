@@ -167,38 +167,105 @@ std::vector<torch::Tensor> Gradients(const torch::Tensor& loss, const std::vecto
   return grads;
 }
 
-double StepOptimiser(torch::optim::Adam& opt, const std::vector<torch::Tensor>& params,
-                     const std::vector<std::vector<torch::Tensor>>& per_shard, double max_norm) {
+ShardedAdam::ShardedAdam(const std::vector<torch::Tensor>& params, const torch::optim::AdamOptions& options,
+                         int parts)
+    : params_(params) {
+  std::int64_t total = 0;
+  for (const torch::Tensor& p : params_) total += p.numel();
+  const int n = static_cast<int>(params_.size());
+  parts = std::max(1, std::min(parts, n));
+  // Cut where the running element count passes each group's share.
+  begin_ = {0};
+  std::int64_t running = 0;
+  for (int i = 0; i < n && static_cast<int>(begin_.size()) < parts; ++i) {
+    running += params_[i].numel();
+    if (running * parts >= total * static_cast<std::int64_t>(begin_.size()) && i + 1 < n) begin_.push_back(i + 1);
+  }
+  begin_.push_back(n);
+  for (std::size_t g = 0; g + 1 < begin_.size(); ++g) {
+    groups_.push_back(std::make_unique<torch::optim::Adam>(
+        std::vector<torch::Tensor>(params_.begin() + begin_[g], params_.begin() + begin_[g + 1]), options));
+  }
+}
+
+int ShardedAdam::group_of(std::size_t i) const {
+  return static_cast<int>(std::upper_bound(begin_.begin(), begin_.end(), static_cast<int>(i)) - begin_.begin()) - 1;
+}
+
+double ShardedAdam::Step(const std::vector<std::vector<torch::Tensor>>& per_shard, double max_norm) {
   torch::NoGradGuard no_grad;
-  if (opt.param_groups().size() != 1 || opt.param_groups()[0].params().size() != params.size() ||
-      !std::equal(params.begin(), params.end(), opt.param_groups()[0].params().begin(),
-                  [](const torch::Tensor& a, const torch::Tensor& b) { return a.is_same(b); })) {
-    throw std::logic_error("StepOptimiser: the optimiser's parameters are not `params`");
-  }
   for (const std::vector<torch::Tensor>& grads : per_shard) {
-    if (grads.size() != params.size()) throw std::logic_error("StepOptimiser: a shard's gradients are not one per parameter");
+    if (grads.size() != params_.size()) throw std::logic_error("ShardedAdam: a shard's gradients are not one per parameter");
   }
-  opt.zero_grad();
-  bool any = false;
-  for (std::size_t i = 0; i < params.size(); ++i) {
-    torch::Tensor sum;
-    for (const std::vector<torch::Tensor>& grads : per_shard) {
-      if (!grads[i].defined()) continue;
+  const int groups = static_cast<int>(groups_.size());
+  // Each group: its parameters' summed gradients and their norms.
+  std::vector<torch::Tensor> norms(params_.size());
+  RunShards(groups, [&](int g) {
+    for (int i = begin_[g]; i < begin_[g + 1]; ++i) {
+      // The sum accumulates into the first shard's gradient (a tensor of the caller's that no
+      // one reads after the step), as grads[0].clone().add_(grads[1])... would, its layout kept.
+      torch::Tensor sum;
+      for (const std::vector<torch::Tensor>& grads : per_shard) {
+        if (!grads[i].defined()) continue;
+        if (sum.defined()) {
+          sum.add_(grads[i]);
+        } else {
+          sum = grads[i];
+        }
+      }
+      torch::Tensor p = params_[i];  // mutable_grad() needs a non-const tensor
       if (sum.defined()) {
-        sum.add_(grads[i]);
-      } else {
-        sum = grads[i].clone();
+        p.mutable_grad() = sum;
+        norms[i] = sum.norm(2.0);
+      } else if (p.grad().defined()) {
+        // clip_grad_norm_ counts every parameter whose .grad is defined, zeros included.
+        norms[i] = p.mutable_grad().zero_().norm(2.0);
       }
     }
-    if (!sum.defined()) continue;  // zero_grad's zeros (or none) stay
-    torch::Tensor handle = params[i];  // mutable_grad() needs a non-const tensor
-    handle.mutable_grad() = sum;
-    any = true;
+  });
+  // clip_grad_norm_: the norm of the parameters' norms, clamp(max_norm / (total + 1e-6), max 1).
+  std::vector<torch::Tensor> with_grad;
+  for (const torch::Tensor& n : norms) {
+    if (n.defined()) with_grad.push_back(n);
   }
-  if (!any) return 0.0;
-  const double total = torch::nn::utils::clip_grad_norm_(params, max_norm);
-  opt.step();
-  return total;
+  if (with_grad.empty()) return 0.0;
+  const torch::Tensor total = torch::stack(with_grad).norm(2.0);
+  const torch::Tensor clip = torch::clamp(max_norm / (total + 1e-6), c10::nullopt, 1.0);
+  RunShards(groups, [&](int g) {
+    for (int i = begin_[g]; i < begin_[g + 1]; ++i) {
+      if (norms[i].defined()) params_[i].grad().mul_(clip);
+    }
+    groups_[g]->step();
+  });
+  return total.item<double>();
+}
+
+void ShardedAdam::SetLearningRate(double lr) {
+  for (auto& g : groups_) {
+    for (auto& group : g->param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+  }
+}
+
+const torch::optim::AdamOptions& ShardedAdam::options() const {
+  return static_cast<const torch::optim::AdamOptions&>(groups_.front()->param_groups()[0].options());
+}
+
+void ShardedAdam::SetOptions(const torch::optim::AdamOptions& options) {
+  for (auto& g : groups_) static_cast<torch::optim::AdamOptions&>(g->param_groups()[0].options()) = options;
+}
+
+const torch::optim::AdamParamState* ShardedAdam::StateOf(std::size_t i) const {
+  const torch::optim::Adam& opt = *groups_[group_of(i)];
+  const auto it = opt.state().find(c10::guts::to_string(params_[i].unsafeGetTensorImpl()));
+  return it == opt.state().end() ? nullptr : static_cast<const torch::optim::AdamParamState*>(it->second.get());
+}
+
+void ShardedAdam::SetStates(std::vector<std::unique_ptr<torch::optim::AdamParamState>> states) {
+  if (states.size() != params_.size()) throw std::logic_error("ShardedAdam: one state per parameter");
+  for (auto& g : groups_) g->state().clear();
+  for (std::size_t i = 0; i < params_.size(); ++i) {
+    if (states[i]) groups_[group_of(i)]->state()[c10::guts::to_string(params_[i].unsafeGetTensorImpl())] = std::move(states[i]);
+  }
 }
 
 }  // namespace vp::learning

@@ -43,13 +43,40 @@ void RunShards(int shards, const std::function<void(int k)>& fn);
 /// use), without touching any parameter's .grad: safe to call from several threads at once.
 std::vector<torch::Tensor> Gradients(const torch::Tensor& loss, const std::vector<torch::Tensor>& params);
 
-/// One optimiser step from the shards' gradients, as the library makes it: opt.zero_grad();
-/// each parameter's .grad = the sum of the shards' gradients in shard order (a parameter no
-/// shard has a gradient for keeps zero_grad's); torch::nn::utils::clip_grad_norm_(params,
-/// max_norm); opt.step(). `per_shard` holds one gradient (or an undefined tensor) per
-/// parameter from each shard. Returns the total gradient norm before clipping (0 if no
-/// parameter has a gradient, and then no step is taken).
-double StepOptimiser(torch::optim::Adam& opt, const std::vector<torch::Tensor>& params,
-                     const std::vector<std::vector<torch::Tensor>>& per_shard, double max_norm);
+/// LibTorch's Adam over `params`, its step shared out over shard threads: the parameters are
+/// cut into up to `parts` contiguous groups of about equal element count, each with a
+/// torch::optim::Adam of its own, and the groups step side by side (RunShards). Adam moves
+/// each parameter from its own gradient and state alone, so the groups step as one optimiser
+/// over every parameter would; a small network's step is mostly per-operation overhead, which
+/// the second core halves.
+class ShardedAdam {
+ public:
+  ShardedAdam(const std::vector<torch::Tensor>& params, const torch::optim::AdamOptions& options, int parts);
+
+  /// One step from the shards' gradients (one gradient, or an undefined tensor, per parameter
+  /// from each shard; they are summed and clipped in place, so the caller must not read them
+  /// afterwards): each parameter's .grad becomes the sum of its shards' gradients in shard
+  /// order (no shard: a .grad it has is zeroed, as zero_grad leaves it); the gradients are
+  /// clipped to a total norm of `max_norm` by torch::nn::utils::clip_grad_norm_'s rule, over
+  /// every parameter; then Adam's step. Returns the total norm before clipping (0, and no step,
+  /// if no parameter has a gradient).
+  double Step(const std::vector<std::vector<torch::Tensor>>& per_shard, double max_norm);
+
+  void SetLearningRate(double lr);
+  /// The options every group shares (lr, betas, eps, weight decay, amsgrad).
+  const torch::optim::AdamOptions& options() const;
+  void SetOptions(const torch::optim::AdamOptions& options);
+  const std::vector<torch::Tensor>& params() const { return params_; }
+  /// Adam's state of parameter i (null before its first step), for checkpoints.
+  const torch::optim::AdamParamState* StateOf(std::size_t i) const;
+  /// Replaces every parameter's state (null: none), for restoring a checkpoint.
+  void SetStates(std::vector<std::unique_ptr<torch::optim::AdamParamState>> states);
+
+ private:
+  std::vector<torch::Tensor> params_;
+  std::vector<int> begin_;  // first parameter of each group, and params_.size()
+  std::vector<std::unique_ptr<torch::optim::Adam>> groups_;
+  int group_of(std::size_t i) const;
+};
 
 }  // namespace vp::learning

@@ -88,7 +88,7 @@ double ExplainedVariance(const std::vector<float>& value, const std::vector<floa
   return vr > 0.0 ? 1.0 - vd / vr : 0.0;
 }
 
-PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& critic_opt,
+PpoStats PpoUpdate(PolicyNet& net, ShardedAdam& opt, ShardedAdam& critic_opt,
                    const Rollout& r, const PpoSettings& s, core::Rng* rng, PhaseTimes* times) {
   PhaseTimes unused;
   if (!times) times = &unused;
@@ -98,7 +98,8 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& 
   std::vector<int> order(n);
   std::iota(order.begin(), order.end(), 0);
   double kl_sum = 0.0, clip_sum = 0.0;
-  const std::vector<torch::Tensor> all_params = net->parameters(), critic_params = net->critic_parameters();
+  const std::vector<torch::Tensor>& all_params = opt.params();
+  const std::vector<torch::Tensor>& critic_params = critic_opt.params();
   const PolicyInputBuilder input_builder(net);  // the statistics do not move during an update
   std::vector<PolicyInputs> inputs(std::max(s.shards, 1));
   // Each shard's gradients live until that shard's next minibatch, which frees them on the
@@ -194,7 +195,7 @@ PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& 
       times->backward += shard0 > 0.0 ? parallel * shard0_backward / shard0 : parallel;
       // In the critic's warm-up only the value head moves, with its own optimiser: the shared
       // encoder and the actor stay as they are.
-      StepOptimiser(s.critic_only ? critic_opt : opt, params, grads, s.max_grad_norm);
+      (s.critic_only ? critic_opt : opt).Step(grads, s.max_grad_norm);
       if (!s.critic_only) {
         torch::NoGradGuard no_grad;
         net->log_std.clamp_(s.log_std_min, s.log_std_max);

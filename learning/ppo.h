@@ -4,6 +4,7 @@
 
 #include "base/moments.h"
 #include "base/rng.h"
+#include "learning/data_parallel.h"
 #include "learning/policy_net.h"
 #include "learning/rollout.h"
 
@@ -77,7 +78,7 @@ struct PpoStats {
 
 /// PPO epochs over shuffled minibatches of `r` (advantage and returns filled in), advantages
 /// normalised per minibatch. `opt` steps every parameter, `critic_opt` the value head alone.
-PpoStats PpoUpdate(PolicyNet& net, torch::optim::Adam& opt, torch::optim::Adam& critic_opt,
+PpoStats PpoUpdate(PolicyNet& net, ShardedAdam& opt, ShardedAdam& critic_opt,
                    const Rollout& r, const PpoSettings& s, core::Rng* rng,
                    PhaseTimes* times = nullptr);
 

@@ -69,9 +69,10 @@ struct LocalTrainer::Impl {
       : config(c),
         worlds(std::move(w)),
         net((SetComputeThreads(1), torch::manual_seed(seed), PolicyNet(MakeNetConfig(c)))),
-        opt(net->parameters(), torch::optim::AdamOptions(c.learning_rate).betas({c.adam_beta1, c.adam_beta2})),
+        opt(net->parameters(), torch::optim::AdamOptions(c.learning_rate).betas({c.adam_beta1, c.adam_beta2}),
+            c.threads),
         critic_opt(net->critic_parameters(),
-                   torch::optim::AdamOptions(c.learning_rate).betas({c.adam_beta1, c.adam_beta2})),
+                   torch::optim::AdamOptions(c.learning_rate).betas({c.adam_beta1, c.adam_beta2}), c.threads),
         rng(core::DeriveSeed(seed, 0x7121A1)),
         t0(Clock::now()) {
     st.curriculum_radius = c.curriculum_radius;
@@ -292,9 +293,8 @@ struct LocalTrainer::Impl {
     double lr = config.learning_rate;
     if (config.lr_schedule == "linear") lr *= 1.0 - done * (1.0 - config.lr_final_fraction);
     const double entropy_coef = config.entropy_coef * (1.0 - done * (1.0 - config.entropy_final_fraction));
-    for (auto* o : {&opt, &critic_opt}) {
-      for (auto& group : o->param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
-    }
+    opt.SetLearningRate(lr);
+    critic_opt.SetLearningRate(lr);
     PpoSettings ppo;
     ppo.epochs = config.epochs;
     ppo.minibatch = config.minibatch;
@@ -351,7 +351,7 @@ struct LocalTrainer::Impl {
   TrainConfig config;
   std::vector<TrainWorld> worlds;
   PolicyNet net;
-  torch::optim::Adam opt, critic_opt;
+  ShardedAdam opt, critic_opt;
   core::Rng rng;
   TrainerState st;
   DemoSet data;            // demonstrations and DAgger labels so far (kept for DaggerStep)

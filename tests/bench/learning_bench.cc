@@ -164,8 +164,8 @@ void BM_PpoUpdate(benchmark::State& bench) {
   c.sensing_range = 1.5;
   torch::manual_seed(1);
   vp::learning::PolicyNet net(c);
-  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(1e-5));
-  torch::optim::Adam critic_opt(net->critic_parameters(), torch::optim::AdamOptions(1e-5));
+  vp::learning::ShardedAdam opt(net->parameters(), torch::optim::AdamOptions(1e-5), static_cast<int>(bench.range(2)));
+  vp::learning::ShardedAdam critic_opt(net->critic_parameters(), torch::optim::AdamOptions(1e-5), static_cast<int>(bench.range(2)));
   const vp::learning::Rollout r = MakeRollout(c.sensing_range, kRolloutSamples);
   vp::learning::PpoSettings s;
   s.epochs = 1;

@@ -154,8 +154,8 @@ UpdateRun RunUpdate(double target_kl, double lr, double log_std_max = 2.0) {
   c.hidden1 = c.hidden2 = 16;
   PolicyNet net(c);
   Rollout r = RandomRollout(net, 64, 9);
-  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(lr));
-  torch::optim::Adam critic_opt(net->critic_parameters(), torch::optim::AdamOptions(lr));
+  ShardedAdam opt(net->parameters(), torch::optim::AdamOptions(lr), 1);
+  ShardedAdam critic_opt(net->critic_parameters(), torch::optim::AdamOptions(lr), 1);
   PpoSettings s;
   s.epochs = 3;
   s.minibatch = 16;  // 4 minibatches per epoch
@@ -228,8 +228,8 @@ std::vector<torch::Tensor> ParametersAfterUpdate(int shards, bool critic_only, i
   c.hidden1 = c.hidden2 = 32;
   PolicyNet net(c);
   Rollout r = RandomRollout(net, samples, 11);
-  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(1e-2));
-  torch::optim::Adam critic_opt(net->critic_parameters(), torch::optim::AdamOptions(1e-2));
+  ShardedAdam opt(net->parameters(), torch::optim::AdamOptions(1e-2), 1);
+  ShardedAdam critic_opt(net->critic_parameters(), torch::optim::AdamOptions(1e-2), 1);
   PpoSettings s;
   s.epochs = epochs;
   s.minibatch = 32;
@@ -284,8 +284,8 @@ TEST(PpoUpdateTest, ANonFiniteLossInOneShardOfALaterMinibatchIsDivergence) {
   core::Rng shuffle(6);  // PpoUpdate's first draw: the first epoch's order
   shuffle.Shuffle(order.begin(), order.end());
   r.returns[order[32 + 20]] = std::numeric_limits<float>::quiet_NaN();  // minibatch 2, row 20 of 32
-  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(1e-2));
-  torch::optim::Adam critic_opt(net->critic_parameters(), torch::optim::AdamOptions(1e-2));
+  ShardedAdam opt(net->parameters(), torch::optim::AdamOptions(1e-2), 1);
+  ShardedAdam critic_opt(net->critic_parameters(), torch::optim::AdamOptions(1e-2), 1);
   PpoSettings s;
   s.epochs = 1;
   s.minibatch = 32;
@@ -319,16 +319,17 @@ const torch::optim::AdamParamState* AdamState(torch::optim::Adam& opt, const tor
 
 struct StepCase {
   int shards;
-  double weight_decay;       // non-zero: the library's own step (StepOptimiser's fallback)
+  int groups;                // ShardedAdam's optimisers, stepped side by side
+  double weight_decay;
   bool strided_gradients;    // shard gradients as non-contiguous views
 };
 
-// Four steps of StepOptimiser against the library's way on twin networks: zero_grad, each
+// Four steps of ShardedAdam against the library's way on twin networks: zero_grad, each
 // parameter's shard gradients summed in order, clip_grad_norm_, Adam::step. The first step is
 // large enough to be clipped; from step 2 on parameter 1 gets no gradient from any shard (an
 // unused parameter), and parameter 2 never gets one (no Adam state).
 void ExpectLibraryBits(const StepCase& t) {
-  SCOPED_TRACE(testing::Message() << "shards " << t.shards << ", weight decay "
+  SCOPED_TRACE(testing::Message() << "shards " << t.shards << ", groups " << t.groups << ", weight decay "
                                   << t.weight_decay << ", strided " << t.strided_gradients);
   NetConfig c;
   c.hidden1 = 21;
@@ -341,7 +342,8 @@ void ExpectLibraryBits(const StepCase& t) {
     for (std::size_t i = 0; i < pr.size(); ++i) ps[i].copy_(pr[i]);
   }
   const auto options = torch::optim::AdamOptions(3e-3).betas({0.8, 0.99}).weight_decay(t.weight_decay);
-  torch::optim::Adam opt_r(pr, options), opt_s(ps, options);
+  torch::optim::Adam opt_r(pr, options);
+  ShardedAdam opt_s(ps, options, t.groups);
   for (int step = 0; step < 4; ++step) {
     std::vector<std::vector<torch::Tensor>> grads(t.shards);
     for (auto& g : grads) {
@@ -366,7 +368,7 @@ void ExpectLibraryBits(const StepCase& t) {
     }
     const double norm_r = torch::nn::utils::clip_grad_norm_(pr, 0.5);
     opt_r.step();
-    const double norm_s = StepOptimiser(opt_s, ps, grads, 0.5);
+    const double norm_s = opt_s.Step(grads, 0.5);
     EXPECT_EQ(norm_r, norm_s) << "step " << step;
     if (step == 0) {
       EXPECT_GT(norm_r, 0.5);  // clipped
@@ -379,7 +381,7 @@ void ExpectLibraryBits(const StepCase& t) {
       EXPECT_TRUE(SameBytes(pr[i].grad(), ps[i].grad())) << "step " << step << " gradient " << i;
       EXPECT_TRUE(SameBytes(pr[i], ps[i])) << "step " << step << " parameter " << i;
       const torch::optim::AdamParamState* sr = AdamState(opt_r, pr[i]);
-      const torch::optim::AdamParamState* ss = AdamState(opt_s, ps[i]);
+      const torch::optim::AdamParamState* ss = opt_s.StateOf(i);
       ASSERT_EQ(sr == nullptr, ss == nullptr) << "parameter " << i << ": Adam state in one only";
       EXPECT_EQ(sr == nullptr, i == 2) << "parameter " << i;
       if (!sr) continue;
@@ -391,20 +393,32 @@ void ExpectLibraryBits(const StepCase& t) {
 }
 
 TEST(ParameterStepsTest, ShardGradientsSummedInOrderThenTheLibrarysStep) {
-  ExpectLibraryBits({/*shards=*/3, /*weight_decay=*/0.0, /*strided_gradients=*/false});
-  ExpectLibraryBits({1, 0.0, false});
-  ExpectLibraryBits({2, 0.0, true});
-  ExpectLibraryBits({2, 0.01, false});
+  ExpectLibraryBits({/*shards=*/3, /*groups=*/2, /*weight_decay=*/0.0, /*strided_gradients=*/false});
+  ExpectLibraryBits({1, 1, 0.0, false});
+  ExpectLibraryBits({2, 2, 0.0, true});
+  ExpectLibraryBits({2, 3, 0.01, false});
 }
 
-TEST(ParameterStepsTest, RefusesAnOptimiserOverOtherParameters) {
+TEST(ParameterStepsTest, RefusesGradientsOfOtherParameters) {
   NetConfig c;
   PolicyNet net(c);
   const std::vector<torch::Tensor> all = net->parameters(), critic = net->critic_parameters();
-  torch::optim::Adam critic_opt(critic, torch::optim::AdamOptions(1e-3));
+  ShardedAdam critic_opt(critic, torch::optim::AdamOptions(1e-3), 2);
   std::vector<std::vector<torch::Tensor>> grads(1);
   for (const auto& p : all) grads[0].push_back(torch::zeros_like(p));
-  EXPECT_THROW(StepOptimiser(critic_opt, all, grads, 0.5), std::logic_error);
+  EXPECT_THROW(critic_opt.Step(grads, 0.5), std::logic_error);
+}
+
+// However many groups are asked for, the optimiser keeps every parameter once, in order.
+TEST(ParameterStepsTest, GroupsKeepEveryParameterInOrder) {
+  NetConfig c;
+  PolicyNet net(c);
+  const std::vector<torch::Tensor> all = net->parameters();
+  for (int groups : {1, 2, 3, 1000}) {
+    ShardedAdam opt(all, torch::optim::AdamOptions(1e-3), groups);
+    ASSERT_EQ(opt.params().size(), all.size());
+    for (std::size_t i = 0; i < all.size(); ++i) EXPECT_TRUE(opt.params()[i].is_same(all[i]));
+  }
 }
 
 }  // namespace
