@@ -3,6 +3,7 @@
 // `mpirun -np K`, one client per rank).
 
 #include "apps/command.h"
+#include "apps/version.h"
 
 #ifdef VP_WITH_LEARNING
 #include "apps/controller_factory.h"
@@ -14,6 +15,7 @@
 #include <unistd.h>
 
 #include <iostream>
+#include <filesystem>
 #include <memory>
 
 namespace vp::apps {
@@ -99,6 +101,8 @@ void RegisterTrain(CLI::App* root, CommandList* commands) {
     }
     config.algo = args->algo;
     args->request.progress = true;
+    args->request.recipe = args->config.empty() ? "defaults" : std::filesystem::path(args->config).stem().string();
+    args->request.commit = VersionCommit();
     std::unique_ptr<core::Model> expert_model;
     std::unique_ptr<core::Controller> expert;
     if (!args->expert.empty()) {

@@ -5,6 +5,8 @@
 
 namespace vp::apps {
 
+std::string VersionCommit() { return VP_GIT_COMMIT; }
+
 std::string VersionLine() { return std::string("vertiport ") + VP_VERSION + " (" + VP_GIT_COMMIT + ")"; }
 
 }  // namespace vp::apps

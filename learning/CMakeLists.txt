@@ -1,7 +1,7 @@
 # vp::learning: DeepSet-PPO-GAE (DREAM) and the NNO baseline with LibTorch. Torch headers stay
 # inside this folder's sources; the public headers (trainer.h, learned_controller.h) are plain.
 add_library(vp_learning policy_net.cc policy_inference.cc policy_file.cc data_parallel.cc train_config.cc rollout.cc
-            ppo.cc behaviour_cloning.cc checkpoint.cc trainer.cc fedavg.cc learned_controller.cc)
+            ppo.cc behaviour_cloning.cc checkpoint.cc trainer.cc fedavg.cc provenance.cc learned_controller.cc)
 add_library(vp::learning ALIAS vp_learning)
 target_include_directories(vp_learning PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 # zlib: the policy reader inflates deflated zip records to check their CRC-32.

@@ -97,6 +97,7 @@ DaggerReport DaggerRound(const core::Model& model, PolicyNet& net, core::Control
         ++report.samples;
       }
       core::Step(model, actions, &state, &result);
+      ++report.env_steps;
     }
     expert->EndEpisode(model, state);
     for (const core::UavState& u : state.uavs) {

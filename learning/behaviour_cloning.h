@@ -41,6 +41,7 @@ BcReport BehaviourClone(PolicyNet& net, const DemoSet& demos, const TrainConfig&
 
 struct DaggerReport {
   std::int64_t samples = 0;    ///< states labelled this round
+  std::int64_t env_steps = 0;  ///< environment steps flown this round
   std::int64_t missions = 0;   ///< UAV missions flown this round
   std::int64_t successes = 0;  ///< of them, successful
   double success_rate() const { return missions > 0 ? double(successes) / missions : 0.0; }

@@ -176,6 +176,7 @@ std::string StateJson(const core::Rng& rng, const TrainerState& st) {
   j["curve"] = curve;
   // Exact doubles: a resumed run scales rewards exactly as the uninterrupted one.
   j["dagger_rounds"] = st.dagger_rounds;
+  j["earlier_phases"] = st.earlier_phases;
   j["curriculum_radius"] = io::Format("%a", st.curriculum_radius);
   j["return_moments"] = {io::Format("%a", st.return_moments.mean), io::Format("%a", st.return_moments.var),
                          io::Format("%a", st.return_moments.count)};
@@ -231,6 +232,8 @@ void RestoreState(const io::NamedFiles& files, const std::string& where, PolicyN
       st->curve.push_back(c);
     }
     st->dagger_rounds = j.value("dagger_rounds", 0);
+    st->earlier_phases = j.value("earlier_phases", nlohmann::json::array());
+    if (!st->earlier_phases.is_array()) throw std::runtime_error("earlier_phases is not a list");
     st->curriculum_radius = std::strtod(j.at("curriculum_radius").get<std::string>().c_str(), nullptr);
     if (!(st->curriculum_radius >= 0.0 && st->curriculum_radius <= 1e4)) {
       throw std::runtime_error("curriculum_radius " + std::to_string(st->curriculum_radius));

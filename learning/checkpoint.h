@@ -12,6 +12,7 @@
 #include "learning/data_parallel.h"
 #include "learning/policy_net.h"
 
+#include <nlohmann/json.hpp>
 #include <torch/torch.h>
 
 #include <cstdint>
@@ -46,6 +47,9 @@ struct TrainerState {
   int dagger_rounds = 0;          ///< DAgger rounds flown (warm start and DaggerIterate)
   double curriculum_radius = 0.0; ///< m, the next rollout's start radius (0: the scenario's missions)
   std::vector<CurveRow> curve;
+  /// The phases before this run's PPO, as the provenance lists them (provenance.h): the initial
+  /// policy's, then behaviour cloning and DAgger.
+  nlohmann::json earlier_phases = nlohmann::json::array();
 };
 
 /// What a checkpoint holds, by reference: Save reads it, Restore writes it.

@@ -1,6 +1,7 @@
 #include "learning/learned_controller.h"
 
 #include "learning/policy_inference.h"
+#include "learning/provenance.h"
 #include "learning/policy_net.h"
 
 #include <nlohmann/json.hpp>
@@ -17,6 +18,9 @@ class LearnedController : public core::Controller {
  public:
   LearnedController(std::string name, PolicyNet net) : name_(std::move(name)), policy_(net) {
     options_.sensing_range = net->config().sensing_range;
+    const std::string text = net->provenance();
+    if (!text.empty()) provenance_ = nlohmann::json::parse(text);
+    label_ = PolicyLabel(provenance_, net->config().encoder == EncoderKind::kNno ? "nno" : "dream");
   }
 
   std::string name() const override { return name_; }
@@ -56,6 +60,9 @@ class LearnedController : public core::Controller {
   }
 
   void WriteStats(nlohmann::json* stats) const override {
+    // What the row is (provenance.h): "DREAM, PPO from scratch", "NNO, imitation of ...".
+    (*stats)["policy_label"] = label_;
+    (*stats)["policy_provenance"] = provenance_;
     std::vector<double> v = latencies_us_;
     if (v.empty()) return;
     std::sort(v.begin(), v.end());
@@ -66,6 +73,8 @@ class LearnedController : public core::Controller {
 
  private:
   std::string name_;
+  nlohmann::json provenance_;  // null: the file has none
+  std::string label_;
   PolicyInference policy_;  // the policy's forward pass (the LibTorch net's bits)
   std::vector<float> mean_, value_;
   core::ObservationOptions options_;

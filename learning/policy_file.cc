@@ -348,6 +348,7 @@ class Unpickler {
     if (type == "torch FloatStorage") arena_[k].type = StoredType::kFloat32;
     else if (type == "torch DoubleStorage") arena_[k].type = StoredType::kFloat64;
     else if (type == "torch LongStorage") arena_[k].type = StoredType::kInt64;
+    else if (type == "torch ByteStorage") arena_[k].type = StoredType::kUInt8;
     else Fail("storage of type '" + type + "'");
     arena_[k].s = arena_[f[2]].s;
     arena_[k].i = arena_[f[4]].i;
@@ -390,13 +391,20 @@ class Unpickler {
 
 }  // namespace
 
-std::int64_t ElementBytes(StoredType type) { return type == StoredType::kFloat32 ? 4 : 8; }
+std::int64_t ElementBytes(StoredType type) {
+  switch (type) {
+    case StoredType::kFloat32: return 4;
+    case StoredType::kUInt8: return 1;
+    default: return 8;
+  }
+}
 
 const char* ToString(StoredType type) {
   switch (type) {
     case StoredType::kFloat32: return "Float";
     case StoredType::kFloat64: return "Double";
     case StoredType::kInt64: return "Long";
+    case StoredType::kUInt8: return "Byte";
   }
   return "?";
 }
@@ -433,7 +441,7 @@ bool AnyNegative(const StoredTensor& t) {
       double v;
       std::memcpy(&v, t.bytes.data() + 8 * i, 8);
       negative = v < 0;
-    } else {
+    } else if (t.type == StoredType::kInt64) {
       std::int64_t v;
       std::memcpy(&v, t.bytes.data() + 8 * i, 8);
       negative = v < 0;

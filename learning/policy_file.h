@@ -13,7 +13,7 @@
 
 namespace vp::learning {
 
-enum class StoredType { kFloat32, kFloat64, kInt64 };
+enum class StoredType { kFloat32, kFloat64, kInt64, kUInt8 };
 
 /// One tensor of the file: its element type, sizes and elements (contiguous, little-endian).
 struct StoredTensor {

@@ -7,6 +7,8 @@
 #include "learning/policy_file.h"
 #include "learning/policy_inference.h"
 
+#include <nlohmann/json.hpp>
+
 #include <dlfcn.h>
 #ifdef __GLIBC__
 #include <malloc.h>
@@ -89,6 +91,7 @@ StoredType TypeOf(const torch::Tensor& t) {
     case torch::kFloat32: return StoredType::kFloat32;
     case torch::kFloat64: return StoredType::kFloat64;
     case torch::kInt64: return StoredType::kInt64;
+    case torch::kUInt8: return StoredType::kUInt8;
     default: throw std::logic_error("policy tensor of type " + std::string(c10::toString(t.scalar_type())));
   }
 }
@@ -355,7 +358,41 @@ void SavePolicy(PolicyNet& net, const std::string& path) {
   io::WriteFileAtomically(path, SerializePolicy(net));
 }
 
+std::string PolicyNetImpl::provenance() const {
+  if (!provenance_.defined()) return "";
+  return std::string(reinterpret_cast<const char*>(provenance_.data_ptr<std::uint8_t>()),
+                     static_cast<std::size_t>(provenance_.numel()));
+}
+
+void PolicyNetImpl::SetProvenance(const std::string& json) {
+  torch::Tensor bytes = torch::empty({static_cast<std::int64_t>(json.size())}, torch::kUInt8);
+  if (!json.empty()) std::memcpy(bytes.data_ptr<std::uint8_t>(), json.data(), json.size());
+  if (!provenance_.defined()) {
+    provenance_ = register_buffer("provenance", bytes);
+  } else {
+    provenance_.resize_({bytes.numel()});
+    provenance_.copy_(bytes);
+  }
+}
+
 namespace {
+
+// The provenance record of a file, if it has one: JSON text of an object (the keys are
+// provenance.h's; this only checks that it parses), else "".
+std::string ReadProvenanceRecord(const std::string& path, const std::map<std::string, StoredTensor>& file) {
+  const auto it = file.find("provenance");
+  if (it == file.end()) return "";
+  const StoredTensor& t = it->second;
+  if (t.type != StoredType::kUInt8 || t.sizes.size() != 1) {
+    throw io::ConfigError(path + ": provenance: expected a 1-D byte tensor, got " + ToString(t.type));
+  }
+  try {
+    if (!nlohmann::json::parse(t.bytes).is_object()) throw std::runtime_error("not a JSON object");
+  } catch (const std::exception& e) {
+    throw io::ConfigError(path + ": provenance: value does not parse (" + e.what() + ")");
+  }
+  return t.bytes;
+}
 
 // An optional flag of the architecture, stored as a buffer only when on (so files written
 // before it load unchanged): on when present, which it may only be as the int64 value 1.
@@ -484,6 +521,8 @@ PolicyNet LoadPolicy(const std::string& path, const EncoderKind* expected) {
   const std::map<std::string, StoredTensor> file = ReadPolicyTensors(path);
   // Read the architecture first, then build the matching net and copy every tensor in.
   PolicyNet net(ReadArchitecture(path, file, expected));
+  const std::string provenance = ReadProvenanceRecord(path, file);
+  if (!provenance.empty()) net->SetProvenance(provenance);
   CopyTensors(path, file, net);
   return net;
 }
@@ -510,6 +549,8 @@ void LoadPolicyState(const std::string& where, const std::string& bytes, PolicyN
   }
   same("sensing_range", got.sensing_range, want.sensing_range);
   same("canonical_frame", got.canonical_frame, want.canonical_frame);
+  const std::string provenance = ReadProvenanceRecord(where, file);
+  if (!provenance.empty()) net->SetProvenance(provenance);
   CopyTensors(where, file, net);
 }
 

@@ -92,6 +92,11 @@ class PolicyNetImpl : public torch::nn::Module {
   std::vector<torch::Tensor> critic_parameters() const { return critic_->parameters(); }
   torch::Tensor log_std;  ///< 3, state-independent
 
+  /// How the policy was made (learning/provenance.h), as JSON text; "" for a file without one.
+  std::string provenance() const;
+  /// Sets it; saved with the policy (a uint8 buffer "provenance").
+  void SetProvenance(const std::string& json);
+
  private:
   torch::Tensor NormEgo(const torch::Tensor& ego) const;
   torch::Tensor NormEntities(const torch::Tensor& entities) const;
@@ -115,6 +120,7 @@ class PolicyNetImpl : public torch::nn::Module {
   // Running statistics (Chan et al. parallel update), as buffers so save/load carries them.
   torch::Tensor ego_mean_, ego_var_, ego_count_;
   torch::Tensor ent_mean_, ent_var_, ent_count_;
+  torch::Tensor provenance_;  // undefined until SetProvenance
 };
 TORCH_MODULE(PolicyNet);
 

@@ -9,7 +9,10 @@
 #include "learning/policy_inference.h"
 #include "learning/policy_net.h"
 #include "learning/ppo.h"
+#include "learning/provenance.h"
 #include "learning/rollout.h"
+
+#include <nlohmann/json.hpp>
 
 #include <torch/torch.h>
 
@@ -41,6 +44,26 @@ NetConfig MakeNetConfig(const TrainConfig& c) {
   n.canonical_frame = c.canonical_frame;
   n.nno_presence = c.nno_presence;
   return n;
+}
+
+// The policy's provenance (provenance.h) after `env_steps` of this run's PPO.
+nlohmann::json Provenance(const TrainConfig& c, const TrainRequest& r, const TrainerState& st) {
+  nlohmann::json phases = st.earlier_phases;
+  if (st.env_steps > 0) phases.push_back({{"kind", "ppo"}, {"env_steps", st.env_steps}});
+  nlohmann::json drawn = nullptr;
+  if (c.DrawsWorlds()) {
+    drawn = {{"uavs", c.uavs_max > 0 ? nlohmann::json{c.uavs_min, c.uavs_max} : nlohmann::json("scenario")},
+             {"nces", c.nces_max >= 0 ? nlohmann::json{c.nces_min, c.nces_max} : nlohmann::json("scenario")}};
+  }
+  return {{"schema_version", kProvenanceSchema},
+          {"encoder", c.algo},
+          {"recipe", r.recipe},
+          {"phases", phases},
+          {"training_worlds",
+           {{"scenario", r.scenario}, {"seed", r.seed}, {"drawn", drawn}, {"curriculum_radius", c.curriculum_radius}}},
+          {"seed", r.seed},
+          {"commit", r.commit},
+          {"init_policy", r.init_policy.empty() ? nlohmann::json() : nlohmann::json(r.init_policy)}};
 }
 
 void PrintTimeShares(const PhaseTimes& t) {
@@ -115,6 +138,13 @@ struct LocalTrainer::Impl {
     }
     if (any_demos) {
       const BcReport bc = BehaviourClone(net, data, config, &rng);
+      nlohmann::json demos = nlohmann::json::array();
+      for (const TrainWorld& w : worlds) {
+        if (!w.bc_demos.empty()) demos.push_back(w.bc_demos);
+      }
+      st.earlier_phases.push_back({{"kind", "bc"}, {"env_steps", 0}, {"expert", nullptr},
+                                     {"demonstrations", demos}, {"samples", bc.samples},
+                                     {"epochs", config.bc_epochs}});
       if (progress) {
         std::cerr << "behaviour cloning: " << bc.samples << " samples, " << config.bc_epochs
                   << " epochs, action MSE " << bc.first_loss << " -> " << bc.last_loss << " in "
@@ -131,6 +161,8 @@ struct LocalTrainer::Impl {
   IterationReport DaggerStep(bool progress, bool fit_normalizer) {
     const int first_new = data.obs.num_agents;
     const int round = st.dagger_rounds;
+    std::int64_t dagger_env_steps = 0;
+    std::string expert_name;
     // The expert's action is taken with probability beta, halved every round.
     const double beta = std::ldexp(config.dagger_beta, -std::min(round, 1000));
     IterationReport report;
@@ -144,6 +176,8 @@ struct LocalTrainer::Impl {
                                              : DaggerRound(*w.model, net, w.expert, w.seed, first,
                                                            config.dagger_episodes, beta, &rng, &data);
         report.agent_steps += d.samples;
+        dagger_env_steps += d.env_steps;
+        expert_name = w.expert->name();
         success += d.success_rate();
         ++flown;
       }
@@ -160,6 +194,13 @@ struct LocalTrainer::Impl {
     TrainConfig round_config = config;
     round_config.bc_epochs = config.dagger_epochs;
     const BcReport bc = BehaviourClone(net, data, round_config, &rng, /*update_normalizer=*/false);
+    // Consecutive rounds with one expert are one DAgger phase of the provenance.
+    nlohmann::json& phases = st.earlier_phases;
+    if (phases.empty() || phases.back().value("kind", "") != "dagger" || phases.back().value("expert", "") != expert_name) {
+      phases.push_back({{"kind", "dagger"}, {"env_steps", 0}, {"expert", expert_name}, {"rounds", 0}});
+    }
+    phases.back()["env_steps"] = phases.back()["env_steps"].get<std::int64_t>() + dagger_env_steps;
+    phases.back()["rounds"] = phases.back()["rounds"].get<int>() + 1;
     ++st.dagger_rounds;
     if (progress) {
       std::cerr << "dagger round " << round + 1 << ": beta " << beta << ", policy success "
@@ -178,6 +219,7 @@ struct LocalTrainer::Impl {
       const core::Model world = RolloutWorld(*w.model, w.seed, episode, /*start_radius=*/0.0);
       const DaggerReport d = DaggerRound(world, net, w.expert, w.seed, episode, 1, beta, &rng, &data);
       all.samples += d.samples;
+      all.env_steps += d.env_steps;
       all.missions += d.missions;
       all.successes += d.successes;
     }
@@ -535,7 +577,11 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
   }
   t.t0 = Clock::now();  // the curve's wall time includes the warm start
   if (!resumed) {
-    if (!request.init_policy.empty()) t.CopyFrom(request.init_policy);
+    if (!request.init_policy.empty()) {
+      t.CopyFrom(request.init_policy);
+      const nlohmann::json init = ReadProvenance(request.init_policy);
+      if (init.is_object() && init.contains("phases")) t.st.earlier_phases = init["phases"];
+    }
     t.WarmStart(/*progress=*/true);
     t.data = DemoSet();  // PPO does not use it: give the memory back
   }
@@ -574,6 +620,7 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
     const bool last = st.env_steps >= request.env_steps;
     const bool checkpoint = last || st.iteration % config.checkpoint_every == 0;
     const bool snapshot = config.snapshot_every > 0 && st.iteration % config.snapshot_every == 0;
+    if (checkpoint || snapshot) t.net->SetProvenance(Provenance(config, request, st).dump());
     if (checkpoint) {
       const io::NamedFiles files = t.Files();
       Checkpoints(request.out_dir).Save(st.iteration, files);

@@ -27,6 +27,10 @@ struct TrainRequest {
   std::string init_policy;           ///< policy file whose weights start training ("" = none)
   bool progress = true;              ///< one progress line per iteration on stderr
   core::Controller* expert = nullptr; ///< labels states for DAgger (not owned)
+  /// For the policy's provenance (provenance.h): the training config's name and the commit of
+  /// the binary that trains.
+  std::string recipe = "defaults";
+  std::string commit = "unknown";
 };
 
 struct TrainOutcome {
