@@ -1,5 +1,5 @@
 // `vertiport params TABLE`: every key of one configuration table (scenario, safety layer,
-// OMPL planners, training, federation, bench suite) with its unit, range, default and meaning,
+// OMPL planners, ORCA, training, federation, bench suite) with its unit, range, default and meaning,
 // from the parameter table the readers themselves use; `--markdown` prints the table the docs
 // carry (scripts/docs-tables.py writes it into docs/ and its test checks it is current).
 
@@ -7,6 +7,7 @@
 #include "base/param_table.h"
 #include "core/scenario.h"
 #include "planners/ompl_config.h"
+#include "planners/orca.h"
 #include "safety/safety_spec.h"
 #ifdef VP_WITH_LEARNING
 #include "apps/federated/federation.h"
@@ -32,6 +33,7 @@ std::map<std::string, std::string (*)()> Tables() {
       {"scenario", &core::ScenarioParamsMarkdown},
       {"safety", &safety::SafetyParamsMarkdown},
       {"ompl", &planners::OmplParamsMarkdown},
+      {"orca", &planners::OrcaParamsMarkdown},
   };
 #ifdef VP_WITH_LEARNING
   tables["train"] = [] { return io::ParamsMarkdown(learning::TrainParams(), {{"default", learning::TrainConfig()}}); };
@@ -62,7 +64,7 @@ int RunParams(const ParamsArgs& args) {
 void RegisterParams(CLI::App* root, CommandList* commands) {
   auto args = std::make_shared<ParamsArgs>();
   CLI::App* app = root->add_subcommand("params", "Print the keys of a configuration table (units, ranges, defaults)");
-  app->add_option("TABLE", args->table, "scenario, safety, ompl, train, federation or suite")->required();
+  app->add_option("TABLE", args->table, "scenario, safety, ompl, orca, train, federation or suite")->required();
   app->add_flag("--markdown", args->markdown, "Markdown, as the docs carry it (the default and, for now, only format)");
   commands->push_back({app, [args]() { return RunParams(*args); }});
 }

@@ -10,6 +10,7 @@
 #include "core/runner.h"
 #include "core/trajectory_recorder.h"
 #include "planners/ompl_config.h"
+#include "planners/orca.h"
 #include "safety/safety_layer.h"
 #include "safety/safety_spec.h"
 
@@ -135,7 +136,7 @@ void RegisterRun(CLI::App* root, CommandList* commands) {
   CLI::App* app = root->add_subcommand("run", "Fly a controller through seeded episodes");
   app->add_option("--scenario", args->scenario, "scenario file")->required();
   app->add_option("--controller", args->controller,
-                  Controllers().Usages(" | ") + "\n" + planners::OmplParamsHelp())
+                  Controllers().Usages(" | ") + "\n" + planners::OmplParamsHelp() + planners::OrcaParamsHelp())
       ->required();
   AddSafetyOptions(app, &args->safety);
   app->add_option("--episodes", args->episodes, "number of episodes")

@@ -6,6 +6,9 @@ namespace vp::core {
 
 bool ControllerSpec::Matches(const std::string& name) const {
   if (!prefix.empty() && prefix.back() == ':') return name.rfind(prefix, 0) == 0;
+  if (!prefix.empty() && prefix.back() == ',') {  // "orca," matches "orca" and "orca,key=value..."
+    return name.rfind(prefix, 0) == 0 || name == prefix.substr(0, prefix.size() - 1);
+  }
   return name == prefix;
 }
 

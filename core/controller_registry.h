@@ -18,8 +18,9 @@ namespace vp::core {
 
 /// One family of controllers.
 struct ControllerSpec {
-  /// An exact name ("potential") or, ending in ':', a prefix whose rest is the argument
-  /// ("ompl:" + "SST,max_iterations=3000", "dream:" + policy file).
+  /// An exact name ("potential"); ending in ':', a prefix whose rest is the argument
+  /// ("ompl:" + "SST,max_iterations=3000", "dream:" + policy file); ending in ',', a name that
+  /// may be followed by options ("orca," matches "orca" and "orca,time_horizon=3").
   std::string prefix;
   std::string usage;  ///< as listed in help, e.g. "ompl:<RRT|SST|KPIECE1|EST|PDST>"
   std::string help;   ///< one line: what it is and which key=value parameters it takes

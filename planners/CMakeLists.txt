@@ -3,6 +3,7 @@
 # only by planners/*.cc, so nothing that includes a planners/ header compiles against OMPL.
 add_library(vp_planners
   reactive.cc
+  orca.cc
   controller_factory.cc
   replay_controller.cc
   ompl_config.cc

@@ -2,6 +2,7 @@
 
 #include "planners/ompl_config.h"
 #include "planners/ompl_controller.h"
+#include "planners/orca.h"
 #include "planners/reactive.h"
 #include "planners/replay_controller.h"
 
@@ -16,6 +17,12 @@ void AddClassicalControllers(core::ControllerRegistry* registry) {
                  "potential field with a side approach to the lower pads (the DAgger expert)",
                  [](const std::string&, const core::Model&) -> std::unique_ptr<core::Controller> {
                    return std::make_unique<PotentialController>();
+                 }});
+  registry->Add({"orca,", "orca[,key=value...]",
+                 "3-D optimal reciprocal collision avoidance (ORCA) over the 3 m sensing range; "
+                 ",key=value suffixes set OrcaConfig fields (e.g. orca,time_horizon=3)",
+                 [](const std::string& name, const core::Model&) -> std::unique_ptr<core::Controller> {
+                   return std::make_unique<OrcaController>(ParseOrcaControllerName(name), name);
                  }});
   // ParseOmplControllerName throws io::ConfigError listing the valid planners for an unknown one.
   std::string planners;

@@ -9,7 +9,8 @@
 
 namespace vp::planners {
 
-/// Adds "straight", "potential" and "ompl:<PLANNER>[,key=value...]" to `registry`.
+/// Adds "straight", "potential", "orca[,key=value...]" and "ompl:<PLANNER>[,key=value...]"
+/// (and "replay:<file>") to `registry`.
 void AddClassicalControllers(core::ControllerRegistry* registry);
 
 /// The classical controller `name`, or null if the name is not a classical controller.

@@ -150,6 +150,20 @@ expect_bad "max_iterations: option given twice" -- "$bin" run --scenario "$small
 expect_bad "--set" -- "$bin" plan-bench --out "$work/p.log" --queries 1 --set goal_bias=0.1 --set goal_bias=0.2
 
 # ---------------------------------------------------------------------------------------------
+class "bad value: orca options"
+orca_bad() {  # orca_bad NEEDLE CONTROLLER
+  expect_bad "$1" -- "$bin" run --scenario "$small" --controller "$2" --episodes 1 --out "$work/o"
+}
+orca_bad "orca: bogus: unknown orca option" "orca,bogus=1"
+orca_bad "orca: time_horizon: value nan" "orca,time_horizon=nan"
+orca_bad "orca: time_horizon: value inf" "orca,time_horizon=inf"
+orca_bad "orca: time_horizon: value -1" "orca,time_horizon=-1"
+orca_bad "orca: time_horizon_obstacles: value 0 " "orca,time_horizon_obstacles=0"
+orca_bad "orca: neighbor_dist: value 'far'" "orca,neighbor_dist=far"
+orca_bad "orca: margin: option given twice" "orca,margin=0.1,margin=0.2"
+expect_ok "$bin" run --scenario "$small" --controller "orca,time_horizon=3" --episodes 1 --out "$work/orca_ok"
+
+# ---------------------------------------------------------------------------------------------
 class "bad value: policy and demonstration files"
 cp data/policies/dream.pt "$work/flip.pt"
 size=$(stat -c %s "$work/flip.pt")
