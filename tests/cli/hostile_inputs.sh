@@ -162,6 +162,7 @@ orca_bad "orca: time_horizon_obstacles: value 0 " "orca,time_horizon_obstacles=0
 orca_bad "orca: neighbor_dist: value 'far'" "orca,neighbor_dist=far"
 orca_bad "orca: margin: option given twice" "orca,margin=0.1,margin=0.2"
 expect_ok "$bin" run --scenario "$small" --controller "orca,time_horizon=3" --episodes 1 --out "$work/orca_ok"
+expect_ok "$bin" run --scenario "$small" --controller orca --safety cbf --episodes 1 --out "$work/orca_cbf"
 
 # ---------------------------------------------------------------------------------------------
 class "bad value: policy and demonstration files"

@@ -341,16 +341,46 @@ TEST(OrcaFlight, EightUavsSwapAntipodalPointsOnACircle) {
 
 // --- The paper scenario -------------------------------------------------------------------------
 
-TEST(OrcaPaperScenario, MostMissionsSucceed) {
+// (`vertiport run --scenario data/scenarios/paper.yaml --controller orca --episodes 100 --seed 1`
+// is the measurement; here a smaller check on other episodes.) Missions to the lower pads,
+// which need the side approach under the upper layer, succeed as well as the others.
+TEST(OrcaPaperScenario, MissionsSucceedWithoutCollisionsIncludingTheLowerPads) {
   const core::Model model = core::testing::PaperModel();
   core::RunOptions o;
-  o.episodes = 20;
+  o.episodes = 30;
   o.seed = 8;
   OrcaController orca;
-  const core::RunSummary s = core::Summarise(core::RunEpisodes(model, &orca, o));
-  EXPECT_GE(s.successes, 0.8 * s.uav_missions) << "successes " << s.successes << " of " << s.uav_missions
-                                               << ", uav-uav " << s.uav_uav << ", structure "
-                                               << s.uav_structure << ", nce " << s.uav_nce;
+  const core::RunResult run = core::RunEpisodes(model, &orca, o);
+  const core::RunSummary s = core::Summarise(run);
+  EXPECT_GE(s.successes, 0.95 * s.uav_missions) << "successes " << s.successes << " of " << s.uav_missions
+                                                << ", uav-uav " << s.uav_uav << ", structure "
+                                                << s.uav_structure << ", nce " << s.uav_nce;
+  EXPECT_LE(s.collisions, 0.01 * s.uav_missions);
+  int lower = 0, lower_ok = 0;
+  for (const core::MissionRecord& m : run.missions) {
+    if (model.structure().pads()[m.pad].landing_point.z() > 1.0) continue;
+    ++lower;
+    lower_ok += m.outcome == core::UavStatus::kSuccess;
+  }
+  EXPECT_GT(lower, 50);
+  EXPECT_GE(lower_ok, 0.95 * lower);
+  EXPECT_GT(orca.stats().uav_steps, 0);
+}
+
+// Onboard under a lossy, late edge link: each UAV flies on what it last heard of the others.
+TEST(OrcaPaperScenario, FliesOnWhatTheEdgeLinkDelivers) {
+  const core::Model model = core::testing::EditedModel([](core::ScenarioConfig* c) {
+    c->link.latency_ms = 100.0;
+    c->link.jitter_ms = 20.0;
+    c->link.loss = 0.1;
+  });
+  core::RunOptions o;
+  o.episodes = 10;
+  o.seed = 3;
+  OrcaController orca;
+  const core::RunResult run = core::RunEpisodes(model, &orca, o);
+  const core::RunSummary s = core::Summarise(run);
+  EXPECT_GE(s.successes, 0.85 * s.uav_missions) << "successes " << s.successes << " of " << s.uav_missions;
 }
 
 // --- Options ------------------------------------------------------------------------------------
@@ -423,6 +453,25 @@ TEST(OrcaOptions, TheRegistryMakesOrcaWithAndWithoutOptions) {
   nlohmann::json stats;
   plain->WriteStats(&stats);
   EXPECT_EQ(stats["orca_params"]["time_horizon"], OrcaConfig().time_horizon);
+}
+
+}  // namespace
+}  // namespace vp::planners
+
+namespace vp::planners {
+namespace {
+
+// Why `sidestep_speed` exists: without it the perfectly symmetric crossing only slows down (the
+// nearest boundary point of the velocity obstacle is the cut-off sphere's: pure deceleration).
+TEST(OrcaFlight, PureOrcaDeadlocksTheSymmetricCrossing) {
+  const core::Model model = OpenSpaceModel(2);
+  OrcaConfig config;
+  config.sidestep_speed = 0.0;
+  OrcaController orca(config);
+  const Vec3 c(0.0, 0.0, 3.0);
+  const Flight f = Fly(model, {c + Vec3(-3, 0, 0), c + Vec3(0, -3, 0)}, {c + Vec3(3, 0, 0), c + Vec3(0, 3, 0)}, &orca);
+  for (const core::UavState& u : f.state.uavs) EXPECT_EQ(u.status, core::UavStatus::kTimeout);
+  EXPECT_GT(f.min_centre_distance, model.uav_uav_threshold());
 }
 
 }  // namespace
