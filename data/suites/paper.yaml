@@ -33,6 +33,8 @@ controllers:
   - {controller: "nno:../policies/nno.pt", safety: "ipopt,braking_decel=0.5", sweeps: false}
   - {controller: "nno:../policies/nno.pt", safety: "ipopt,braking_decel=0.5,fallback=brake"}
   - {controller: "nno:../policies/nno.pt", safety: cbf, sweeps: false}
+  - {controller: orca}                 # ORCA (3-D, reciprocal), the field's standard reactive baseline
+  - {controller: orca, safety: cbf, sweeps: false}
   - {controller: "ompl:SST", sweep_episodes: 10}   # ~0.3 s per episode: the costliest row
 sweeps:
   uav.count: [4, 5, 6, 7, 8]          # Fig. 7, left
