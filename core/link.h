@@ -1,5 +1,5 @@
 #pragma once
-/// The vertiport edge link (issue 13): the edge server relays what each UAV knows of the
+/// The vertiport edge link: the edge server relays what each UAV knows of the
 /// others, and a controller that runs at the edge sends its commands over the same link. Its
 /// parameters are the scenario's `link: {latency_ms, jitter_ms, loss}` (core::LinkConfig).
 ///

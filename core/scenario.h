@@ -41,7 +41,7 @@ struct RewardConfig {
   BoundaryPenalty boundary_per = BoundaryPenalty::kEveryStep;
 };
 
-/// The vertiport edge link (issue 13): what a decentralised controller hears of the other
+/// The vertiport edge link: what a decentralised controller hears of the other
 /// entities, and what an edge controller's commands go through. All zero: an ideal link,
 /// bit-identical to flying without one.
 struct LinkConfig {

@@ -7,15 +7,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build_dir="${VP_FUZZ_BUILD_DIR:-build-fuzz}"
-# Seconds per target, for CI (.ci/run), which must stay under 40 min = 2400 s on this 2-core
-# machine. The last CI run took 2206 s with the 4 targets then, x 30 s (the figure in issue
-# 10's task). Measured here on 2026-12-17 (load 4-8 from other jobs), added since: coverage in
-# the project's libraries, +12 s of build (cold, 1 job: 109 s against 97 s); the two LibTorch
-# targets' build, with a cold ccache (CCACHE_DISABLE=1, 2 jobs) 234 s, with a warm one 4 s. A
-# fresh clone built cold then (ccache's hash_dir put the working directory into the hash of -g
-# compiles; the CCACHE_ settings below now leave it out). 6 targets x S s: 2206 - 4*30 + 12 + 234 + 6*S < 2400 needs S < 11.3; S = 10
-# gives 2392 s (39.9 min, at the limit), 2162 s warm. Longer runs by hand:
-# VP_FUZZ_SECONDS=300 bash scripts/run-fuzz.sh.
+# Seconds per target in CI (.ci/run), which aims to stay under 40 min on this 2-core machine:
+# 10 s for each of the 6 targets, beside the sanitized suite and the fuzzers' own build (about
+# 4 s with a warm ccache, 4 min cold). Longer runs by hand: VP_FUZZ_SECONDS=300 bash scripts/run-fuzz.sh.
 seconds="${VP_FUZZ_SECONDS:-10}"
 command -v clang++ >/dev/null || { echo "run-fuzz: clang++ not installed (apt-get install clang)"; exit 1; }
 targets=(fuzz_point_line fuzz_vertiport_yaml fuzz_scenario_yaml fuzz_demonstrations)

@@ -1,5 +1,5 @@
 #!/bin/bash
-# Training throughput in the regime of a trained policy (issue 11, section 2): PPO from the
+# Training throughput in the regime of a trained policy: PPO from the
 # stage-1 students with data/train/dream_finetune.yaml (critic warm-up off; NNO: --algo nno,
 # nno_k 5), 50 000 env steps, seed 1, with 1 and 2 threads, ROUNDS rounds; several binaries are
 # interleaved run by run so that they see the same machine state.
@@ -13,7 +13,7 @@
 #
 # The machine's own speed moves between measurements (up to 13 % here), so each round also
 # times OpenBLAS's sgemm at NNO's update shapes on two threads (learning_bench, if built; BENCH
-# names another copy): figures from different sessions compare at a similar sgemm rate.
+# names another copy): figures from different days compare at a similar sgemm rate.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 binaries=("$@")

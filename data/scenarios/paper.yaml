@@ -22,4 +22,4 @@ eps_spd: 0.2             # success speed [choice: the paper gives no value]
 sensing_range: 3.0       # surface distance of observed entities [choice]
 reward: {success: 100, collision: -100, boundary: -100, limit: -1, step: -2, progress: 1,
          unit: second}     # limit, step, progress per second (x dt): Fig. 5 reading, README
-link: {latency_ms: 0, jitter_ms: 0, loss: 0}   # ideal edge link (issue 13 sweeps it)
+link: {latency_ms: 0, jitter_ms: 0, loss: 0}   # ideal edge link (the bench sweeps it)

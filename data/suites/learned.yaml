@@ -1,4 +1,4 @@
-# The learned policies of issue 11 head to head (README, "PPO that learns"): the shipped
+# The learned policies head to head (README, "PPO that learns"): the shipped
 # policies (DAgger from the CBF-wrapped expert + PPO), their starting points (cloning + DAgger +
 # PPO from `potential`), the density-trained pairs and the from-scratch PPO policies, on
 # the paper scenario and on the grid of the paper's Fig. 7 (UAVs 4-8 at 4 NCEs; NCEs 0-16 at 6

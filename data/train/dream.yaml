@@ -1,5 +1,5 @@
-# The shipped DREAM (data/policies/dream.pt, and dream_density.pt from the same run; issue 11,
-# sections 4 and 5; README "Shipped policies"). From the DAgger student of `potential`
+# The shipped DREAM (data/policies/dream.pt, and dream_density.pt from the same run;
+# docs/training.md "Shipped policies"). From the DAgger student of `potential`
 # (`--init data/policies/dream_potential.pt`, recipe data/train/dream_potential.yaml), with
 # `--expert potential --expert-safety cbf`: 6 DAgger rounds in drawn worlds (4-8 UAVs, 0-16 NCEs)
 # labelled by `potential` wrapped in the CBF safety layer (full state, layer sensing 3 m; the

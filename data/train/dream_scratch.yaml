@@ -1,4 +1,4 @@
-# DREAM from random initialisation: PPO-GAE alone, no demonstrations, no expert (issue 11),
+# DREAM from random initialisation: PPO-GAE alone, no demonstrations, no expert,
 # with a reverse curriculum over the start distance. Table I values where the paper gives
 # them; departures are marked [2-core], [PPO], [curriculum] or [symmetry] and explained in the README
 # ("PPO from scratch").

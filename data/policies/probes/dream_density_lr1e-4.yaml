@@ -1,4 +1,4 @@
-# PPO fine-tuning of the shipped DREAM policy for density (issue 11, section 5;
+# PPO fine-tuning of the shipped DREAM policy for density (
 # `--init data/policies/dream_potential.pt`): every rollout episode draws its world, 4-8 UAVs and 0-16
 # NCEs, so the DeepSet sees the set sizes of the paper's Fig. 7. Otherwise
 # data/train/dream_finetune.yaml, with a learning rate 1e-4 instead of 3e-5 (new worlds; 5e-5 over 300 000 steps moved

@@ -1,4 +1,4 @@
-# Shipped as dream_density.pt before (issue 11, section 5; README "Trained for density"), from
+# Shipped as dream_density.pt before ( README "Trained for density"), from
 # DREAM's DAgger student of `potential` (`--init data/policies/dream_potential.pt --expert
 # potential`): 6 DAgger rounds with the potential expert in drawn worlds, then PPO fine-tuning in
 # drawn worlds. Every DAgger and rollout episode

@@ -1,4 +1,4 @@
-# Shipped as dream_density.pt before (issue 11, section 5): PPO fine-tuning of DREAM's DAgger student
+# Shipped as dream_density.pt before: PPO fine-tuning of DREAM's DAgger student
 # (`--init data/policies/dream_potential.pt`) in drawn worlds, 4-8 UAVs and 0-16 NCEs per rollout episode,
 # without DAgger. Otherwise data/train/dream_finetune.yaml, with a learning rate 5e-5 instead of
 # 3e-5 (new worlds). 1e-4 over 1 000 000 steps (probes/dream_density_lr1e-4.*) did worse on

@@ -1,5 +1,5 @@
 # PPO fine-tuning of DREAM's DAgger student (`--init data/policies/dream_potential.pt`): the student of
-# `potential` (cloning + DAgger) improved by reinforcement learning (issue 11, section 4).
+# `potential` (cloning + DAgger) improved by reinforcement learning.
 # Same architecture as data/train/dream_potential.yaml; small, KL-limited steps so PPO refines the actor
 # instead of overwriting it. Departures from Table I are marked [PPO] (README).
 algo: dream

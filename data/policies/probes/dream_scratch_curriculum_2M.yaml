@@ -1,4 +1,4 @@
-# DREAM from random initialisation: PPO-GAE alone, no demonstrations, no expert (issue 11).
+# DREAM from random initialisation: PPO-GAE alone, no demonstrations, no expert.
 # Table I values where the paper gives them; departures are marked [2-core] or [PPO] and
 # explained in the README ("Learning from scratch").
 algo: dream

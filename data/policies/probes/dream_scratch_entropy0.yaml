@@ -1,5 +1,5 @@
 # Probe (not shipped): data/train/dream_scratch.yaml with entropy_coef 0 (CleanRL default); run 2026-12-17, stopped by hand (README, PPO from scratch).
-# DREAM from random initialisation: PPO-GAE alone, no demonstrations, no expert (issue 11).
+# DREAM from random initialisation: PPO-GAE alone, no demonstrations, no expert.
 # Table I values where the paper gives them; departures are marked [2-core] or [PPO] and
 # explained in the README ("Learning from scratch").
 algo: dream

@@ -1,5 +1,5 @@
-# Probe (issue 11): the from-scratch recipe with curriculum_keep 0.25 (a quarter of the episodes start within 5 m once the curriculum ends), seed 1; stopped at 2.86e6 env steps.
-# DREAM from random initialisation: PPO-GAE alone, no demonstrations, no expert (issue 11),
+# Probe: the from-scratch recipe with curriculum_keep 0.25 (a quarter of the episodes start within 5 m once the curriculum ends), seed 1; stopped at 2.86e6 env steps.
+# DREAM from random initialisation: PPO-GAE alone, no demonstrations, no expert,
 # with a reverse curriculum over the start distance. Table I values where the paper gives
 # them; departures are marked [2-core], [PPO] or [curriculum] and explained in the README
 # ("PPO from scratch").

@@ -1,5 +1,5 @@
 # Probe: data/train/dream_scratch.yaml with log_std_max -0.5 (std <= 0.61), --steps 2000000, seed 1; stopped by hand at 7e5 steps
-# DREAM from random initialisation: PPO-GAE alone, no demonstrations, no expert (issue 11),
+# DREAM from random initialisation: PPO-GAE alone, no demonstrations, no expert,
 # with a reverse curriculum over the start distance. Table I values where the paper gives
 # them; departures are marked [2-core], [PPO] or [curriculum] and explained in the README
 # ("PPO from scratch").

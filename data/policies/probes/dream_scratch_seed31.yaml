@@ -1,5 +1,5 @@
-# Probe (issue 11): the shipped from-scratch recipe (data/train/dream_scratch.yaml) with training seed 31, 4e6 env steps.
-# DREAM from random initialisation: PPO-GAE alone, no demonstrations, no expert (issue 11),
+# Probe: the shipped from-scratch recipe (data/train/dream_scratch.yaml) with training seed 31, 4e6 env steps.
+# DREAM from random initialisation: PPO-GAE alone, no demonstrations, no expert,
 # with a reverse curriculum over the start distance. Table I values where the paper gives
 # them; departures are marked [2-core], [PPO], [curriculum] or [symmetry] and explained in the README
 # ("PPO from scratch").

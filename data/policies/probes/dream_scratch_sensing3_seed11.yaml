@@ -1,5 +1,5 @@
-# Probe (issue 11): as dream_scratch_sensing3.yaml with training seed 11; stopped by hand at 9.4e5 env steps, still at the curriculum's first radius (0.5 m).
-# DREAM from random initialisation: PPO-GAE alone, no demonstrations, no expert (issue 11),
+# Probe: as dream_scratch_sensing3.yaml with training seed 11; stopped by hand at 9.4e5 env steps, still at the curriculum's first radius (0.5 m).
+# DREAM from random initialisation: PPO-GAE alone, no demonstrations, no expert,
 # with a reverse curriculum over the start distance. Table I values where the paper gives
 # them; departures are marked [2-core], [PPO], [curriculum] or [symmetry] and explained in the README
 # ("PPO from scratch").

@@ -1,4 +1,4 @@
-# Shipped as nno_density.pt before (issue 11, section 5), from NNO's DAgger student of `potential`
+# Shipped as nno_density.pt before, from NNO's DAgger student of `potential`
 # (`--init data/policies/nno_potential.pt --expert potential`): probes/dream_density_potential.yaml
 # with the NNO encoder (its k = 5 slots: beyond 5 observed entities the farthest are left out).
 algo: nno

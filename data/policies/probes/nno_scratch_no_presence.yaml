@@ -1,5 +1,5 @@
-# Probe (issue 11): the from-scratch NNO recipe without the presence flag (data/train/nno_scratch.yaml before nno_presence), training seed 11, 4e6 env steps: the nno_scratch.pt shipped before.
-# NNO from random initialisation: PPO-GAE alone, no demonstrations, no expert (issue 11),
+# Probe: the from-scratch NNO recipe without the presence flag (data/train/nno_scratch.yaml before nno_presence), training seed 11, 4e6 env steps: the nno_scratch.pt shipped before.
+# NNO from random initialisation: PPO-GAE alone, no demonstrations, no expert,
 # with a reverse curriculum over the start distance. Table I values where the paper gives
 # them; departures are marked [2-core], [PPO], [curriculum] or [symmetry] and explained in the README
 # ("PPO from scratch").

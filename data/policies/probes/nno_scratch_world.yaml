@@ -1,5 +1,5 @@
-# Probe (issue 11): the from-scratch NNO recipe in the world frame (canonical_frame off), 4e6 env steps, seed 1.
-# NNO from random initialisation: PPO-GAE alone, no demonstrations, no expert (issue 11),
+# Probe: the from-scratch NNO recipe in the world frame (canonical_frame off), 4e6 env steps, seed 1.
+# NNO from random initialisation: PPO-GAE alone, no demonstrations, no expert,
 # with a reverse curriculum over the start distance. Table I values where the paper gives
 # them; departures are marked [2-core], [PPO] or [curriculum] and explained in the README
 # ("PPO from scratch").
