@@ -3,6 +3,7 @@
 #include "base/byte_io.h"
 #include "base/crc32.h"
 #include "base/moments.h"
+#include "learning/policy_net.h"
 
 #include <cstring>
 #include <stdexcept>
@@ -75,6 +76,54 @@ PolicyParameters Average(const PolicyParameters& global, const std::vector<Clien
     out.entities = Combine(out.entities, Remove(u.params.entities, global.entities));
   }
   return out;
+}
+
+PolicyParameters FlatParameters(PolicyNet& net) {
+  PolicyParameters p;
+  for (const auto& t : net->parameters()) {
+    const torch::Tensor c = t.detach().to(torch::kFloat32).contiguous();
+    p.weights.insert(p.weights.end(), c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+  }
+  auto buffers = net->named_buffers();
+  auto doubles = [&](const char* name) {
+    const torch::Tensor c = buffers[name].contiguous();
+    return std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
+  };
+  p.ego = {doubles("ego_mean"), doubles("ego_var"), doubles("ego_count").at(0)};
+  p.entities = {doubles("ent_mean"), doubles("ent_var"), doubles("ent_count").at(0)};
+  return p;
+}
+
+void SetFlatParameters(const PolicyParameters& p, PolicyNet& net) {
+  torch::NoGradGuard no_grad;
+  std::size_t offset = 0;
+  auto params = net->parameters();
+  std::size_t total = 0;
+  for (const auto& t : params) total += static_cast<std::size_t>(t.numel());
+  if (p.weights.size() != total) {
+    throw std::invalid_argument("parameters: " + std::to_string(p.weights.size()) + " weights for a net of " +
+                                std::to_string(total));
+  }
+  for (auto& t : params) {
+    const std::int64_t n = t.numel();
+    t.copy_(torch::from_blob(const_cast<float*>(p.weights.data() + offset), t.sizes()));
+    offset += static_cast<std::size_t>(n);
+  }
+  auto buffers = net->named_buffers();
+  auto put = [&](const char* name, const std::vector<double>& v) {
+    torch::Tensor& b = buffers[name];
+    if (static_cast<std::int64_t>(v.size()) != b.numel()) {
+      throw std::invalid_argument(std::string("parameters: ") + name + " of " + std::to_string(v.size()) +
+                                  " values for " + std::to_string(b.numel()));
+    }
+    b.copy_(torch::from_blob(const_cast<double*>(v.data()), b.sizes(), torch::kFloat64));
+  };
+  put("ego_mean", p.ego.mean);
+  put("ego_var", p.ego.var);
+  put("ego_count", {p.ego.count});
+  put("ent_mean", p.entities.mean);
+  put("ent_var", p.entities.var);
+  put("ent_count", {p.entities.count});
 }
 
 namespace {

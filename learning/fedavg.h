@@ -32,6 +32,14 @@ struct ClientUpdate {
 PolicyParameters Average(const PolicyParameters& global, const std::vector<ClientUpdate>& updates,
                          Weighting weighting);
 
+class PolicyNet;  // policy_net.h (torch)
+
+/// A net's parameters in registration order (log std included) and its normaliser's
+/// statistics as flat buffers, what FedAvg averages; and back into a net of the same
+/// architecture (std::invalid_argument if they do not fit it).
+PolicyParameters FlatParameters(PolicyNet& net);
+void SetFlatParameters(const PolicyParameters& p, PolicyNet& net);
+
 /// The wire format of one update or global model (what the link carries and is accounted):
 /// magic, samples, weights, both normalisers, CRC-32. Unpack throws io::ConfigError
 /// "federated message: byte <offset>: <what>" for anything else.

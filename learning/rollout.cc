@@ -214,4 +214,42 @@ void AppendRollout(Rollout&& part, Rollout* into) {
   into->env_steps += part.env_steps;
 }
 
+double MeanActionSuccess(const core::Model& model, PolicyNet& net, std::uint64_t seed, std::int64_t first,
+                         int count) {
+  torch::NoGradGuard no_grad;
+  const int num_uavs = model.config().num_uavs;
+  core::ObservationOptions options;
+  options.sensing_range = net->config().sensing_range;
+  core::Observation obs;
+  std::vector<core::Vec3> actions(num_uavs);
+  core::StepResult result;
+  std::int64_t missions = 0, successes = 0;
+  PolicyInference policy(net);
+  std::vector<float> mean, value;
+  for (std::int64_t episode = first; episode < first + count; ++episode) {
+    core::EpisodeState state;
+    core::ResetEpisode(model, seed, episode, &state);
+    while (!state.done) {
+      core::BuildObservation(model, state, &obs, options);
+      for (core::Vec3& a : actions) a.setZero();
+      if (obs.num_agents > 0) {
+        policy.Forward(obs, &mean, &value);
+        const float* m = mean.data();
+        for (int r = 0; r < obs.num_agents; ++r) {
+          float a[3] = {m[3 * r], m[3 * r + 1], m[3 * r + 2]};
+          ProjectAction(a, model.config().a_max);
+          actions[obs.agent_uav[r]] = core::Vec3(a[0], a[1], a[2]);
+        }
+      }
+      core::Step(model, actions, &state, &result);
+    }
+    for (const core::UavState& u : state.uavs) {
+      ++missions;
+      successes += u.status == core::UavStatus::kSuccess;
+    }
+  }
+  return missions > 0 ? double(successes) / missions : 0.0;
+}
+
+
 }  // namespace vp::learning

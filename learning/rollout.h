@@ -74,4 +74,9 @@ void CollectRollout(const core::Model& model, PolicyNet& net, std::uint64_t seed
 /// normaliser, on up to `shards` threads.
 void Reevaluate(PolicyNet& net, int shards, Rollout* r);
 
+/// Successful missions / missions over episodes [first, first + count) of `seed` in `model`,
+/// flown with the policy's mean action (as `dream:`/`nno:` controllers fly it).
+double MeanActionSuccess(const core::Model& model, PolicyNet& net, std::uint64_t seed, std::int64_t first,
+                         int count);
+
 }  // namespace vp::learning

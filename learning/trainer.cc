@@ -6,6 +6,7 @@
 #include "learning/behaviour_cloning.h"
 #include "learning/checkpoint.h"
 #include "learning/data_parallel.h"
+#include "learning/fedavg.h"
 #include "learning/policy_inference.h"
 #include "learning/policy_net.h"
 #include "learning/ppo.h"
@@ -442,91 +443,14 @@ IterationReport LocalTrainer::Iterate() {
   return report;
 }
 
-PolicyParameters LocalTrainer::Parameters() const {
-  PolicyParameters p;
-  for (const auto& t : impl_->net->parameters()) {
-    const torch::Tensor c = t.detach().to(torch::kFloat32).contiguous();
-    p.weights.insert(p.weights.end(), c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
-  }
-  auto buffers = impl_->net->named_buffers();
-  auto doubles = [&](const char* name) {
-    const torch::Tensor c = buffers[name].contiguous();
-    return std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
-  };
-  p.ego = {doubles("ego_mean"), doubles("ego_var"), doubles("ego_count").at(0)};
-  p.entities = {doubles("ent_mean"), doubles("ent_var"), doubles("ent_count").at(0)};
-  return p;
-}
+PolicyParameters LocalTrainer::Parameters() const { return FlatParameters(impl_->net); }
 
-void LocalTrainer::SetParameters(const PolicyParameters& p) {
-  torch::NoGradGuard no_grad;
-  std::size_t offset = 0;
-  auto params = impl_->net->parameters();
-  std::size_t total = 0;
-  for (const auto& t : params) total += static_cast<std::size_t>(t.numel());
-  if (p.weights.size() != total) {
-    throw std::invalid_argument("parameters: " + std::to_string(p.weights.size()) + " weights for a net of " +
-                                std::to_string(total));
-  }
-  for (auto& t : params) {
-    const std::int64_t n = t.numel();
-    t.copy_(torch::from_blob(const_cast<float*>(p.weights.data() + offset), t.sizes()));
-    offset += static_cast<std::size_t>(n);
-  }
-  auto buffers = impl_->net->named_buffers();
-  auto put = [&](const char* name, const std::vector<double>& v) {
-    torch::Tensor& b = buffers[name];
-    if (static_cast<std::int64_t>(v.size()) != b.numel()) {
-      throw std::invalid_argument(std::string("parameters: ") + name + " of " + std::to_string(v.size()) +
-                                  " values for " + std::to_string(b.numel()));
-    }
-    b.copy_(torch::from_blob(const_cast<double*>(v.data()), b.sizes(), torch::kFloat64));
-  };
-  put("ego_mean", p.ego.mean);
-  put("ego_var", p.ego.var);
-  put("ego_count", {p.ego.count});
-  put("ent_mean", p.entities.mean);
-  put("ent_var", p.entities.var);
-  put("ent_count", {p.entities.count});
-}
+void LocalTrainer::SetParameters(const PolicyParameters& p) { SetFlatParameters(p, impl_->net); }
 
 double LocalTrainer::ValidationSuccess(const core::Model& model, std::uint64_t seed, std::int64_t first,
                                        int count) {
-  torch::NoGradGuard no_grad;
   SetComputeThreads(1);  // config.threads are shards of one thread each (data_parallel.h)
-  PolicyNet& net = impl_->net;
-  const int num_uavs = model.config().num_uavs;
-  core::ObservationOptions options;
-  options.sensing_range = net->config().sensing_range;
-  core::Observation obs;
-  std::vector<core::Vec3> actions(num_uavs);
-  core::StepResult result;
-  std::int64_t missions = 0, successes = 0;
-  PolicyInference policy(net);
-  std::vector<float> mean, value;
-  for (std::int64_t episode = first; episode < first + count; ++episode) {
-    core::EpisodeState state;
-    core::ResetEpisode(model, seed, episode, &state);
-    while (!state.done) {
-      core::BuildObservation(model, state, &obs, options);
-      for (core::Vec3& a : actions) a.setZero();
-      if (obs.num_agents > 0) {
-        policy.Forward(obs, &mean, &value);
-        const float* m = mean.data();
-        for (int r = 0; r < obs.num_agents; ++r) {
-          float a[3] = {m[3 * r], m[3 * r + 1], m[3 * r + 2]};
-          ProjectAction(a, model.config().a_max);
-          actions[obs.agent_uav[r]] = core::Vec3(a[0], a[1], a[2]);
-        }
-      }
-      core::Step(model, actions, &state, &result);
-    }
-    for (const core::UavState& u : state.uavs) {
-      ++missions;
-      successes += u.status == core::UavStatus::kSuccess;
-    }
-  }
-  return missions > 0 ? double(successes) / missions : 0.0;
+  return MeanActionSuccess(model, impl_->net, seed, first, count);
 }
 
 std::vector<std::pair<std::string, std::string>> LocalTrainer::SaveState() const { return impl_->Files(); }
