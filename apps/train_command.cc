@@ -34,6 +34,8 @@ void RegisterTrain(CLI::App* root, CommandList* commands) {
   };
   auto args = std::make_shared<Args>();
   CLI::App* app = root->add_subcommand("train", "Train a DREAM (DeepSet) or NNO policy with PPO-GAE");
+  app->footer("Keys of a --config file (vertiport params --markdown train; OUT/train_config.json echoes them):\n" +
+              io::ParamsHelp(learning::TrainParams(), learning::TrainConfig()));
   app->add_option("--algo", args->algo, "dream | nno (required without --federated)")
       ->check(CLI::IsMember({"dream", "nno"}));
   app->add_option("--scenario", args->request.scenario, "scenario file (required without --federated)");

@@ -475,7 +475,7 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
   // A fresh run must not mix its curve, policy and checkpoints with another run's.
   io::PrepareRunDirectory(request.out_dir, request.resume, request.force,
                           {"checkpoint.json", "checkpoints", "checkpoint", "checkpoint.tmp",
-                           "checkpoint.old", "policy.pt", "learning_curve.csv", "snapshots"});
+                           "checkpoint.old", "policy.pt", "learning_curve.csv", "snapshots", "train_config.json"});
   if (request.resume && !fs::exists(fs::path(request.out_dir) / "checkpoint.json") &&
       fs::exists(fs::path(request.out_dir) / "checkpoint")) {
     throw io::ConfigError(request.out_dir + "/checkpoint: checkpoint: written by an older version "
@@ -484,6 +484,11 @@ TrainOutcome Train(const TrainConfig& config, const TrainRequest& request) {
   if (config.dagger_rounds > 0 && !request.expert) {
     throw io::ConfigError("dagger_rounds: value " + std::to_string(config.dagger_rounds) +
                           " needs an expert controller (--expert)");
+  }
+  // The configuration the run trains with, every key (defaults included), from the table.
+  if (!request.resume || !fs::exists(fs::path(request.out_dir) / "train_config.json")) {
+    io::WriteFileAtomically((fs::path(request.out_dir) / "train_config.json").string(),
+                            io::ParamsJson(TrainParams(), config).dump(2) + "\n");
   }
   TrainWorld world;
   world.model = &model;
