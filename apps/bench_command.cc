@@ -11,6 +11,12 @@
 #include "base/atomic_file.h"
 #include "base/config_reader.h"
 
+#ifdef VP_WITH_LEARNING
+#include "learning/provenance.h"
+#endif
+
+#include <nlohmann/json.hpp>
+
 #include <iostream>
 #include <memory>
 
@@ -31,16 +37,46 @@ std::unique_ptr<core::Controller> MakeSuiteController(const bench::SuiteControll
   return ApplySafety(MakeController(c.controller_resolved, model), safety);
 }
 
+// The network fields the runs of a multi-seed row must share: what the policy observes.
+nlohmann::json PolicyNetwork(const std::string& file) {
+#ifdef VP_WITH_LEARNING
+  return learning::DescribePolicy(file).at("network");
+#else
+  (void)file;
+  return nlohmann::json::object();
+#endif
+}
+
 // Every controller is made once on the base scenario before anything runs, so a missing policy
-// file or a bad safety spec is reported against the suite, not after an hour of sweeps.
+// file or a bad safety spec is reported against the suite, not after an hour of sweeps. The
+// policy files of a multi-seed row must agree in encoder and sensing range (one recipe's seeds).
 void CheckControllers(const bench::Suite& suite) {
   const core::Model model = core::Model::Load(suite.scenario);
   for (std::size_t i = 0; i < suite.controllers.size(); ++i) {
+    const bench::SuiteController& c = suite.controllers[i];
     const std::string field = suite.file + ": controllers[" + std::to_string(i) + "]";
-    try {
-      MakeSuiteController(suite.controllers[i], model);
-    } catch (const io::ConfigError& e) {
-      throw io::ConfigError(field + ": " + e.what());
+    nlohmann::json first;
+    for (int r = 0; r < c.runs(); ++r) {
+      const std::string where = c.multi_seed() ? field + ".policies[" + std::to_string(r) + "]" : field;
+      try {
+        MakeSuiteController(c.Run(r), model);
+        if (!c.multi_seed()) continue;
+        const std::string file = c.runs_resolved[r].substr(c.runs_resolved[r].find(':') + 1);
+        const nlohmann::json network = PolicyNetwork(file);
+        if (r == 0) {
+          first = network;
+          continue;
+        }
+        for (const char* key : {"encoder", "sensing_range_m"}) {
+          if (network.value(key, nlohmann::json()) != first.value(key, nlohmann::json())) {
+            throw io::ConfigError(std::string(key) + ": value " + network.value(key, nlohmann::json()).dump() +
+                                  " of '" + c.policies[r] + "' differs from " + first.value(key, nlohmann::json()).dump() +
+                                  " of policies[0] '" + c.policies[0] + "'");
+          }
+        }
+      } catch (const io::ConfigError& e) {
+        throw io::ConfigError(where + ": " + e.what());
+      }
     }
   }
 }
@@ -87,7 +123,7 @@ int Bench(const BenchArgs& args) {
   if (!ranks.root()) return 0;
 
   const std::string staging = out_dir->staging();
-  bench::WriteCellsCsv(*suite, cells, staging + "/cells.csv");
+  bench::WriteCellsCsv(*suite, cells, staging + "/cells.csv", options.bootstrap_replicates);
   bench::WriteCellsJson(*suite, cells, staging + "/cells.json");
   bench::WritePairedCsv(*suite, cells, options.bootstrap_replicates, staging + "/paired.csv");
   out_dir->Commit();

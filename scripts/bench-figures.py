@@ -7,7 +7,8 @@ Reads DIR/cells.csv and DIR/cells.json (and the *_learning_curve.csv files of th
 writes DIR/figures/<name>.svg and .png, plus DIR/head_to_head.md (the base cells as a Markdown
 table): Table II as a figure, Fig. 5 learning curves, Fig. 6 collision breakdown, Fig. 7 success
 against UAV count and NCE count, success and arrival time against edge latency, arrival-time
-distributions. The figures go to a staging directory renamed into place, so DIR/figures holds
+distributions; with multi-seed rows (`policies:` in the suite), their performance profile on the
+base scenario. The figures go to a staging directory renamed into place, so DIR/figures holds
 the figures of one run only.
 """
 
@@ -80,6 +81,10 @@ def read_cells(out_dir):
             if k.endswith(("_rate", "_lo", "_hi", "_s")) and k != "arrival_times_s" and r[k] != "":
                 r[k] = float(r[k])
         r["label"] = label(r)
+        # Multi-seed rows (apps/bench): the runs' success rates and their IQM; empty otherwise.
+        r["seed_success_rates"] = [float(x) for x in r.get("seed_success_rates", "").split(";") if x]
+        if r.get("iqm", "") != "":
+            r["iqm"] = float(r["iqm"])
     return rows
 
 
@@ -265,6 +270,31 @@ def arrivals(base, staging):
     save(fig, staging, "arrival_times")
 
 
+def performance_profile(base, staging):
+    """Per multi-seed row of the base scenario, the fraction of its runs (training seeds) whose
+    success rate exceeds each threshold (Agarwal et al. 2021, Fig. 4 style), with the IQM."""
+    multi = [r for r in base if r["seed_success_rates"]]
+    if not multi:
+        return
+    thresholds = [i / 200 for i in range(201)]
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    for i, r in enumerate(multi):
+        rates = r["seed_success_rates"]
+        ys = [sum(x > t for x in rates) / len(rates) for t in thresholds]
+        iqm = f", IQM {100 * r['iqm']:.1f} [{100 * r['iqm_lo']:.1f}, {100 * r['iqm_hi']:.1f}]" if r.get("iqm", "") != "" else ""
+        ax.step([100 * t for t in thresholds], ys, where="post", linewidth=1.4,
+                label=f"{r['label']} ({len(rates)} seeds{iqm})")
+    lo = min(min(r["seed_success_rates"]) for r in multi)
+    ax.set_xlim(max(0.0, 100 * lo - 5), 100)
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_xlabel("success % threshold t")
+    ax.set_ylabel("fraction of runs with success > t")
+    ax.set_title(f"performance profile over training seeds, base scenario, {base[0]['episodes']} episodes")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower left")
+    save(fig, staging, "performance_profile")
+
+
 def markdown(base, path):
     lines = ["| controller | safety | missions | success % [95 % CI] | collision % | uav-uav | "
              "uav-structure | uav-nce | timeout % | arrival s (mean ± std) | median | p5-p95 |",
@@ -305,6 +335,7 @@ def main():
         fig7(rows, staging)
         latency(rows, staging)
         arrivals(base, staging)
+        performance_profile(base, staging)
         if os.path.exists(final):
             shutil.rmtree(final)
         os.replace(staging, final)

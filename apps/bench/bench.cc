@@ -1,5 +1,6 @@
 #include "apps/bench/bench.h"
 
+#include "apps/bench/aggregate_stats.h"
 #include "apps/bench/paired_stats.h"
 #include "base/atomic_file.h"
 #include "base/format.h"
@@ -24,16 +25,21 @@ namespace {
 // block's result never depends on which blocks ran before it in the same process.
 struct Unit {
   int cell = 0;
+  int run = 0;  ///< the run (training seed) of a multi-seed row; 0 otherwise
   std::int64_t first_episode = 0;
   std::int64_t episodes = 0;
 };
 
+// Per cell, per run (one unless a multi-seed row), its blocks in episode order.
 std::vector<Unit> PlanUnits(const Suite& suite, const std::vector<Cell>& cells) {
   std::vector<Unit> units;
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const std::int64_t n = cells[i].episodes;
-    for (std::int64_t first = 0; first < n; first += suite.block_episodes) {
-      units.push_back({static_cast<int>(i), first, std::min(suite.block_episodes, n - first)});
+    const int runs = suite.controllers[cells[i].controller].runs();
+    for (int r = 0; r < runs; ++r) {
+      for (std::int64_t first = 0; first < n; first += suite.block_episodes) {
+        units.push_back({static_cast<int>(i), r, first, std::min(suite.block_episodes, n - first)});
+      }
     }
   }
   return units;
@@ -97,8 +103,8 @@ nlohmann::json UnitToJson(std::size_t index, const core::RunResult& run, bool ha
           {"safety", {has_safety, s.uav_steps, s.modified_actions, s.fallbacks, s.infeasible, s.solver_calls}}};
 }
 
-void AppendUnit(const nlohmann::json& j, Cell* cell) {
-  core::RunResult& run = cell->run;
+void AppendRun(const nlohmann::json& j, core::RunResult* out) {
+  core::RunResult& run = *out;
   for (const auto& r : j.at("missions")) {
     core::MissionRecord m;
     m.episode = r[0].get<std::int64_t>();
@@ -123,6 +129,12 @@ void AppendUnit(const nlohmann::json& j, Cell* cell) {
   run.wall_time_s += t[0].get<double>();
   run.sim_time_s += t[1].get<double>();
   run.controller_time_s += t[2].get<double>();
+}
+
+// A unit's result into its cell (and into its run's of a multi-seed row).
+void AppendUnit(const nlohmann::json& j, int run_index, Cell* cell) {
+  AppendRun(j, &cell->run);
+  if (!cell->runs.empty()) AppendRun(j, &cell->runs.at(static_cast<std::size_t>(run_index)));
   const auto& s = j.at("safety");
   cell->has_safety = s[0].get<bool>();
   cell->safety.uav_steps += s[1].get<std::int64_t>();
@@ -164,6 +176,7 @@ std::vector<Cell> PlanCells(const Suite& suite) {
       cell.controller = static_cast<int>(c);
       const std::int64_t own = suite.controllers[c].sweep_episodes;
       cell.episodes = !suite.variants[v].all_controllers && own > 0 ? own : suite.variants[v].episodes;
+      if (suite.controllers[c].multi_seed()) cell.runs.resize(suite.controllers[c].runs());
       cells.push_back(std::move(cell));
     }
   }
@@ -195,7 +208,7 @@ std::vector<Cell> RunBench(const Suite& suite, const ControllerFactory& factory,
     const Unit& unit = units[u];
     const Cell& cell = cells[unit.cell];
     const core::Model& model = model_of(cell.variant);
-    std::unique_ptr<core::Controller> controller = factory(suite.controllers[cell.controller], model);
+    std::unique_ptr<core::Controller> controller = factory(suite.controllers[cell.controller].Run(unit.run), model);
     core::RunOptions run_options;
     run_options.episodes = unit.episodes;
     run_options.seed = suite.seed;
@@ -226,7 +239,7 @@ std::vector<Cell> RunBench(const Suite& suite, const ControllerFactory& factory,
   }
   for (std::size_t u = 0; u < units.size(); ++u) {
     if (by_unit[u].is_null()) throw std::logic_error("bench: unit " + std::to_string(u) + " was not run");
-    AppendUnit(by_unit[u], &cells[units[u].cell]);
+    AppendUnit(by_unit[u], units[u].run, &cells[units[u].cell]);
   }
   return cells;
 }
@@ -236,7 +249,26 @@ const std::vector<std::string>& TimingColumns() {
   return columns;
 }
 
-void WriteCellsCsv(const Suite& suite, const std::vector<Cell>& cells, const std::string& path) {
+std::vector<double> RunSuccessRates(const Cell& cell, std::int64_t episodes) {
+  auto rate = [episodes](const core::RunResult& run) {
+    std::int64_t n = 0, ok = 0;
+    for (const core::MissionRecord& m : run.missions) {
+      if (episodes >= 0 && m.episode >= episodes) continue;
+      ++n;
+      ok += m.outcome == core::UavStatus::kSuccess;
+    }
+    return n > 0 ? double(ok) / double(n) : 0.0;
+  };
+  std::vector<double> rates;
+  if (cell.runs.empty()) {
+    rates.push_back(rate(cell.run));
+  } else {
+    for (const core::RunResult& run : cell.runs) rates.push_back(rate(run));
+  }
+  return rates;
+}
+
+void WriteCellsCsv(const Suite& suite, const std::vector<Cell>& cells, const std::string& path, int replicates) {
   io::AtomicFile file(path);
   std::ostream& out = file.stream();
   out << "schema_version,controller,safety,axis,value,episodes,seed,missions,success_rate,collision_rate,timeout_rate,"
@@ -244,7 +276,7 @@ void WriteCellsCsv(const Suite& suite, const std::vector<Cell>& cells, const std
          "collision_ci_hi,timeout_ci_lo,timeout_ci_hi,arrival_mean_s,arrival_std_s,arrival_median_s,"
          "arrival_p5_s,arrival_p95_s,successes,collisions,timeouts,uav_uav,uav_structure,uav_nce,"
          "boundary_exits,min_clearance_m,mean_episode_reward,env_steps,safety_uav_steps,"
-         "safety_interventions,safety_intervention_rate,safety_fallbacks";
+         "safety_interventions,safety_intervention_rate,safety_fallbacks,seed_success_rates,iqm,iqm_lo,iqm_hi";
   for (const std::string& c : TimingColumns()) out << ',' << c;
   out << '\n';
   for (const Cell& cell : cells) {
@@ -273,6 +305,17 @@ void WriteCellsCsv(const Suite& suite, const std::vector<Cell>& cells, const std
       out << io::Format(",%lld,%lld,%.6f,%lld", (long long)sc.uav_steps, (long long)sc.modified_actions,
                         sc.uav_steps > 0 ? double(sc.modified_actions) / sc.uav_steps : 0.0,
                         (long long)sc.fallbacks);
+    } else {
+      out << ",,,,";
+    }
+    if (!cell.runs.empty()) {
+      // The runs' scores, their IQM and its stratified bootstrap interval (one stratum: the cell).
+      const std::vector<double> rates = RunSuccessRates(cell);
+      std::string list;
+      for (const double r : rates) list += (list.empty() ? "" : ";") + io::Format("%.6f", r);
+      const std::uint64_t seed = core::DeriveSeed(core::DeriveSeed(suite.seed, cell.variant, cell.controller), 2);
+      const IntervalEstimate iqm = InterquartileMeanInterval({rates}, replicates, seed);
+      out << ',' << list << io::Format(",%.6f,%.6f,%.6f", iqm.point, iqm.lo, iqm.hi);
     } else {
       out << ",,,,";
     }
@@ -322,10 +365,50 @@ void WriteCellsJson(const Suite& suite, const std::vector<Cell>& cells, const st
       if (m.outcome == core::UavStatus::kSuccess) arrivals.push_back(m.arrival_time_s);
     }
     e["arrival_times_s"] = arrivals;
+    if (!cell.runs.empty()) {  // a multi-seed row: the counts above pool its runs
+      e["policies"] = c.policies;
+      e["seed_success_rates"] = RunSuccessRates(cell);
+    }
     list.push_back(std::move(e));
   }
   io::WriteFileAtomically(path, j.dump(1) + "\n");
 }
+
+namespace {
+
+// Per mission of episodes [0, episodes) of a cell: its episode and the fraction of the cell's
+// runs that succeeded on it (0 or 1 for an ordinary row). Every run flew the same missions.
+struct MissionFractions {
+  std::vector<std::int64_t> episode;
+  std::vector<int> uav;
+  std::vector<double> fraction;
+};
+
+MissionFractions Fractions(const Cell& cell, std::int64_t episodes) {
+  std::vector<const core::RunResult*> runs;
+  if (cell.runs.empty()) runs.push_back(&cell.run);
+  for (const core::RunResult& r : cell.runs) runs.push_back(&r);
+  MissionFractions f;
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    std::size_t k = 0;
+    for (const core::MissionRecord& m : runs[r]->missions) {
+      if (m.episode >= episodes) break;  // missions are in episode order
+      if (r == 0) {
+        f.episode.push_back(m.episode);
+        f.uav.push_back(m.uav);
+        f.fraction.push_back(0.0);
+      } else if (k >= f.episode.size() || f.episode[k] != m.episode || f.uav[k] != m.uav) {
+        throw std::logic_error("bench: the runs of a multi-seed cell differ in missions");
+      }
+      f.fraction[k++] += m.outcome == core::UavStatus::kSuccess ? 1.0 : 0.0;
+    }
+    if (k != f.episode.size()) throw std::logic_error("bench: the runs of a multi-seed cell differ in missions");
+  }
+  for (double& x : f.fraction) x /= double(runs.size());
+  return f;
+}
+
+}  // namespace
 
 void WritePairedCsv(const Suite& suite, const std::vector<Cell>& cells, int replicates,
                     const std::string& path) {
@@ -333,7 +416,7 @@ void WritePairedCsv(const Suite& suite, const std::vector<Cell>& cells, int repl
   std::ostream& out = file.stream();
   out << "axis,value,controller_a,safety_a,controller_b,safety_b,episodes,missions,success_a,"
          "success_b,difference,both_success,only_a,only_b,neither,mcnemar_exact_p,bootstrap_ci_lo,"
-         "bootstrap_ci_hi,bootstrap_replicates\n";
+         "bootstrap_ci_hi,bootstrap_replicates,prob_improvement,prob_improvement_lo,prob_improvement_hi\n";
   for (std::size_t v = 0; v < suite.variants.size(); ++v) {
     std::vector<const Cell*> group;
     for (const Cell& c : cells) {
@@ -344,33 +427,61 @@ void WritePairedCsv(const Suite& suite, const std::vector<Cell>& cells, int repl
       for (std::size_t k = i + 1; k < group.size(); ++k, ++pair) {
         // The episodes both flew: [0, min) of the same seed (missions are in episode order).
         const std::int64_t common = std::min(group[i]->episodes, group[k]->episodes);
-        const auto& ma = group[i]->run.missions;
-        const auto& mb = group[k]->run.missions;
-        std::vector<bool> a, b;
-        std::vector<std::int64_t> episode;
-        for (std::size_t m = 0; m < ma.size() && ma[m].episode < common; ++m) {
-          if (m >= mb.size() || ma[m].episode != mb[m].episode || ma[m].uav != mb[m].uav) {
-            throw std::logic_error("bench: paired cells differ in missions");
-          }
-          a.push_back(ma[m].outcome == core::UavStatus::kSuccess);
-          b.push_back(mb[m].outcome == core::UavStatus::kSuccess);
-          episode.push_back(ma[m].episode);
-        }
-        const auto b_common = std::count_if(mb.begin(), mb.end(), [&](const core::MissionRecord& m) { return m.episode < common; });
-        if (b_common != static_cast<std::ptrdiff_t>(a.size())) throw std::logic_error("bench: paired cells differ in missions");
-        const PairedComparison r =
-            ComparePaired(a, b, episode, replicates, core::DeriveSeed(suite.seed, v, pair));
         const SuiteController& ca = suite.controllers[group[i]->controller];
         const SuiteController& cb = suite.controllers[group[k]->controller];
         const ScenarioVariant& sv = suite.variants[v];
+        const std::uint64_t pair_seed = core::DeriveSeed(suite.seed, v, pair);
         out << CsvField(sv.axis) << ',' << CsvField(sv.value) << ',' << CsvField(ca.controller) << ','
-            << CsvField(ca.safety) << ',' << CsvField(cb.controller) << ',' << CsvField(cb.safety) << ','
-            << r.episodes << ',' << r.missions;
+            << CsvField(ca.safety) << ',' << CsvField(cb.controller) << ',' << CsvField(cb.safety);
+        if (!ca.multi_seed() && !cb.multi_seed()) {
+          const auto& ma = group[i]->run.missions;
+          const auto& mb = group[k]->run.missions;
+          std::vector<bool> a, b;
+          std::vector<std::int64_t> episode;
+          for (std::size_t m = 0; m < ma.size() && ma[m].episode < common; ++m) {
+            if (m >= mb.size() || ma[m].episode != mb[m].episode || ma[m].uav != mb[m].uav) {
+              throw std::logic_error("bench: paired cells differ in missions");
+            }
+            a.push_back(ma[m].outcome == core::UavStatus::kSuccess);
+            b.push_back(mb[m].outcome == core::UavStatus::kSuccess);
+            episode.push_back(ma[m].episode);
+          }
+          const auto b_common = std::count_if(mb.begin(), mb.end(), [&](const core::MissionRecord& m) { return m.episode < common; });
+          if (b_common != static_cast<std::ptrdiff_t>(a.size())) throw std::logic_error("bench: paired cells differ in missions");
+          const PairedComparison r = ComparePaired(a, b, episode, replicates, pair_seed);
+          const double n = r.missions > 0 ? double(r.missions) : 1.0;
+          out << ',' << r.episodes << ',' << r.missions;
+          out << io::Format(",%.6f,%.6f,%.6f,%lld,%lld,%lld,%lld,%.6g,%.6f,%.6f,%d",
+                            (r.both + r.only_a) / n, (r.both + r.only_b) / n, r.difference,
+                            (long long)r.both, (long long)r.only_a, (long long)r.only_b,
+                            (long long)r.neither, r.p_value, r.ci_lo, r.ci_hi, r.replicates);
+          out << ",,,\n";
+          continue;
+        }
+        // A multi-seed row: success fractions over its runs per mission, no McNemar table.
+        const MissionFractions fa = Fractions(*group[i], common);
+        const MissionFractions fb = Fractions(*group[k], common);
+        if (fa.episode != fb.episode || fa.uav != fb.uav) throw std::logic_error("bench: paired cells differ in missions");
+        const PairedComparison r = ComparePairedFractions(fa.fraction, fb.fraction, fa.episode, replicates, pair_seed);
+        double sa = 0.0, sb = 0.0;
+        for (std::size_t m = 0; m < fa.fraction.size(); ++m) {
+          sa += fa.fraction[m];
+          sb += fb.fraction[m];
+        }
         const double n = r.missions > 0 ? double(r.missions) : 1.0;
-        out << io::Format(",%.6f,%.6f,%.6f,%lld,%lld,%lld,%lld,%.6g,%.6f,%.6f,%d\n",
-                          (r.both + r.only_a) / n, (r.both + r.only_b) / n, r.difference,
-                          (long long)r.both, (long long)r.only_a, (long long)r.only_b,
-                          (long long)r.neither, r.p_value, r.ci_lo, r.ci_hi, r.replicates);
+        out << ',' << r.episodes << ',' << r.missions;
+        out << io::Format(",%.6f,%.6f,%.6f,,,,,,%.6f,%.6f,%d", sa / n, sb / n, r.difference, r.ci_lo, r.ci_hi,
+                          r.replicates);
+        if (ca.multi_seed() && cb.multi_seed()) {
+          // P(A > B) over the runs' success rates on the common episodes, X's and Y's runs
+          // resampled independently (one stratum: this cell).
+          const IntervalEstimate p = ProbabilityOfImprovementInterval(
+              {RunSuccessRates(*group[i], common)}, {RunSuccessRates(*group[k], common)}, replicates,
+              core::DeriveSeed(pair_seed, 1));
+          out << io::Format(",%.6f,%.6f,%.6f\n", p.point, p.lo, p.hi);
+        } else {
+          out << ",,,\n";
+        }
       }
     }
   }

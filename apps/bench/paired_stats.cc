@@ -85,4 +85,53 @@ PairedComparison ComparePaired(const std::vector<bool>& a, const std::vector<boo
   return r;
 }
 
+PairedComparison ComparePairedFractions(const std::vector<double>& a, const std::vector<double>& b,
+                                        const std::vector<std::int64_t>& episode, int replicates,
+                                        std::uint64_t seed) {
+  assert(a.size() == b.size() && a.size() == episode.size());
+  PairedComparison r;
+  r.missions = static_cast<std::int64_t>(a.size());
+  std::vector<std::int64_t> missions;
+  std::vector<double> diff;
+  double total = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (i == 0 || episode[i] != episode[i - 1]) {
+      missions.push_back(0);
+      diff.push_back(0.0);
+    }
+    ++missions.back();
+    diff.back() += a[i] - b[i];
+    total += a[i] - b[i];
+  }
+  r.episodes = static_cast<std::int64_t>(missions.size());
+  if (r.missions == 0) return r;
+  r.difference = total / double(r.missions);
+  core::Rng rng(seed);
+  std::vector<double> stats;
+  stats.reserve(replicates);
+  const auto e = static_cast<std::uint32_t>(r.episodes);
+  for (int k = 0; k < replicates; ++k) {
+    std::int64_t m = 0;
+    double d = 0.0;
+    for (std::uint32_t i = 0; i < e; ++i) {
+      const std::uint32_t pick = rng.Below(e);
+      m += missions[pick];
+      d += diff[pick];
+    }
+    stats.push_back(d / double(m));
+  }
+  r.replicates = replicates;
+  if (stats.empty()) return r;
+  std::sort(stats.begin(), stats.end());
+  auto quantile = [&](double q) {
+    const double pos = q * (stats.size() - 1);
+    const std::size_t lo = static_cast<std::size_t>(std::floor(pos));
+    const std::size_t hi = std::min(lo + 1, stats.size() - 1);
+    return stats[lo] + (pos - lo) * (stats[hi] - stats[lo]);
+  };
+  r.ci_lo = quantile(0.025);
+  r.ci_hi = quantile(0.975);
+  return r;
+}
+
 }  // namespace vp::bench

@@ -30,4 +30,12 @@ PairedComparison ComparePaired(const std::vector<bool>& a, const std::vector<boo
                                const std::vector<std::int64_t>& episode, int replicates,
                                std::uint64_t seed);
 
+/// The same for success fractions per mission (a multi-seed row: the fraction of its runs that
+/// succeeded on the mission; 0 or 1 for an ordinary row): `difference` is the mean fraction of A
+/// minus that of B and its bootstrap interval resamples episodes as ComparePaired does. The
+/// success counts and p_value are not defined and stay 0 and 1.
+PairedComparison ComparePairedFractions(const std::vector<double>& a, const std::vector<double>& b,
+                                        const std::vector<std::int64_t>& episode, int replicates,
+                                        std::uint64_t seed);
+
 }  // namespace vp::bench

@@ -73,7 +73,46 @@ void CheckCell(const ScenarioVariant& cell, const geometry::VertiportStructure& 
   }
 }
 
+// `policies: [FILE, ...]` of entry `r` whose controller is `family` ("dream"): each file resolved
+// and checked to exist; the family must take a policy file.
+void ReadPolicies(io::MapReader* r, const core::ControllerRegistry& registry, const std::string& suite_file,
+                  SuiteController* c) {
+  const YAML::Node list = r->Node("policies");
+  if (!list.IsSequence() || list.size() == 0) r->Fail("policies", "must be a non-empty list of policy files");
+  const core::ControllerSpec* spec = registry.Find(c->controller + ":x.pt");
+  const bool takes_policy = spec && spec->prefix == c->controller + ":" &&
+                            spec->usage.find("policy file>") != std::string::npos;
+  if (!takes_policy) {
+    std::string known;
+    for (const core::ControllerSpec& s : registry.specs()) {
+      if (s.usage.find("policy file>") == std::string::npos || s.prefix.empty()) continue;
+      known += (known.empty() ? "" : ", ") + s.prefix.substr(0, s.prefix.size() - 1);
+    }
+    r->Fail("policies", "controller '" + c->controller + "' takes no policy file (policies need one of: " +
+                            (known.empty() ? std::string("none in this build") : known) + ")");
+  }
+  std::set<std::string> seen;
+  for (std::size_t j = 0; j < list.size(); ++j) {
+    const std::string field = "policies[" + std::to_string(j) + "]";
+    if (!list[j].IsScalar() || list[j].Scalar().empty()) r->Fail(field, "must be a policy file");
+    const std::string file = list[j].Scalar();
+    const std::string resolved = Resolve(file, suite_file);
+    if (!std::filesystem::is_regular_file(resolved)) {
+      r->Fail(field, "file '" + file + "' does not exist (" + resolved + ")");
+    }
+    if (!seen.insert(resolved).second) r->Fail(field, "file '" + file + "' is listed twice");
+    c->policies.push_back(file);
+    c->runs_resolved.push_back(spec->prefix + resolved);
+  }
+}
+
 }  // namespace
+
+SuiteController SuiteController::Run(int r) const {
+  SuiteController c = *this;
+  if (multi_seed()) c.controller_resolved = runs_resolved.at(static_cast<std::size_t>(r));
+  return c;
+}
 
 const std::vector<Param>& SuiteParams() {
   static const std::vector<Param> params = [] {
@@ -120,15 +159,28 @@ Suite LoadSuite(const std::string& path, const core::ControllerRegistry& registr
     r.Read("safety", &c.safety);
     r.Read("sweeps", &c.sweeps);
     if (r.Has("sweep_episodes")) c.sweep_episodes = ReadCount(&r, "sweep_episodes", 1);
-    r.Finish();
-    const core::ControllerSpec* spec = registry.Find(c.controller);
-    if (!spec) {
-      r.Fail("controller", "unknown controller '" + c.controller + "' (known: " + registry.Usages(", ") + ")");
+    std::string label;
+    r.Read("label", &label);
+    if (r.Has("policies")) {
+      ReadPolicies(&r, registry, path, &c);
+      c.controller_resolved = c.runs_resolved.front();
     }
-    c.controller_resolved = ResolveController(c.controller, *spec, path);
+    r.Finish();
+    if (!c.multi_seed()) {
+      const core::ControllerSpec* spec = registry.Find(c.controller);
+      if (!spec) {
+        r.Fail("controller", "unknown controller '" + c.controller + "' (known: " + registry.Usages(", ") + ")");
+      }
+      c.controller_resolved = ResolveController(c.controller, *spec, path);
+    }
+    if (r.Has("label")) {
+      if (label.empty()) r.Fail("label", "must not be empty");
+      c.controller = label;
+    }
     c.safety_resolved = IsYamlPath(c.safety) ? Resolve(c.safety, path) : c.safety;
     if (!seen.insert({c.controller, c.safety}).second) {
-      r.Fail("controller", "'" + c.controller + "' with safety '" + c.safety + "' is listed twice");
+      r.Fail("controller", "'" + c.controller + "' with safety '" + c.safety +
+                               "' is listed twice (a `label:` tells two entries apart)");
     }
     s.controllers.push_back(std::move(c));
   }

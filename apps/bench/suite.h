@@ -12,6 +12,7 @@
 ///   - {controller: potential, safety: none}
 ///   - {controller: "dream:../policies/dream.pt", safety: "ipopt,braking_decel=0.5", sweeps: true}
 ///   - {controller: "ompl:SST", sweep_episodes: 10}
+///   - {controller: nno, policies: [../p/nno_s1.pt, ../p/nno_s2.pt, ../p/nno_s3.pt], label: nno-ppo}
 /// sweeps:
 ///   uav.count: [4, 5, 6, 7, 8]
 /// points:                # axes set together, flown by the sweep controllers
@@ -30,7 +31,7 @@
 namespace vp::bench {
 
 struct SuiteController {
-  std::string controller;           ///< as written: the label of its rows
+  std::string controller;           ///< as written (or the entry's `label`): the label of its rows
   std::string safety = "none";      ///< as written
   std::string controller_resolved;  ///< with a file argument resolved against the suite file
   std::string safety_resolved;      ///< a safety YAML file resolved the same way
@@ -38,6 +39,17 @@ struct SuiteController {
   /// Episodes of this controller's sweep cells when > 0 (an expensive planner may fly fewer);
   /// pairs with it are then compared on the episodes both flew.
   std::int64_t sweep_episodes = 0;
+  /// A multi-seed row (`policies: [FILE, ...]`, the training seeds of one recipe): the files as
+  /// written and, per run, the controller name with the file resolved ("dream:/abs/a.pt").
+  /// Empty for an ordinary row.
+  std::vector<std::string> policies;
+  std::vector<std::string> runs_resolved;
+
+  bool multi_seed() const { return !runs_resolved.empty(); }
+  /// Runs per cell: one per policy file of a multi-seed row, else 1.
+  int runs() const { return multi_seed() ? static_cast<int>(runs_resolved.size()) : 1; }
+  /// The controller of run `r` (a copy whose controller_resolved names that run's policy).
+  SuiteController Run(int r) const;
 };
 
 /// One scenario variant: the base, one value of one axis, or a point of several axes.

@@ -138,6 +138,7 @@ if /usr/bin/python3 "$root/scripts/bench-figures.py" "$work/a" --learning-curves
     for ext in svg png; do [ -s "$work/a/figures/$f.$ext" ] || fail "figure $f.$ext missing"; done
   done
   grep -q '^| potential | none | 72 |' "$work/a/head_to_head.md" || fail "head_to_head.md lacks the potential row"
+  [ ! -e "$work/a/figures/performance_profile.svg" ] || fail "a performance profile without multi-seed rows"
 else
   fail "bench-figures.py: $(tail -3 "$work/figs")"
 fi
@@ -161,5 +162,80 @@ printf 'not,a,bench\n' >"$work/junk.csv" && mkdir -p "$work/junk" && cp "$work/j
 "$bin" bench --suite "$work/suites/small.yaml" --out "$work/a" --force --episodes 2 --quiet >/dev/null 2>&1 || fail "--force"
 /usr/bin/python3 -c 'import csv, sys; sys.exit(any(r["episodes"] != "2" for r in csv.DictReader(open(sys.argv[1]))))' \
   "$work/a/cells.csv" || fail "--episodes 2 not applied"
+
+# Multi-seed rows (`policies:`, learned controllers: only when this binary has them): each run
+# flies the suite's episodes; per-seed rates, IQM and its interval in cells.csv, P(A > B) between
+# two multi-seed rows in paired.csv, the performance profile; bad entries exit 2 with one line.
+if "$bin" describe-policy "$root/data/policies/dream.pt" >/dev/null 2>&1; then
+  pol="$root/data/policies"
+  mkdir -p "$work/pol" && cp "$pol/dream_potential.pt" "$work/pol/copy.pt"  # a third seed: the same file
+  cat >"$work/suites/seeds.yaml" <<YAML
+scenario: $root/data/scenarios/paper.yaml
+episodes: 4
+block_episodes: 3
+seed: 5
+controllers:
+  - {controller: potential}
+  - {controller: "dream:$pol/dream.pt"}
+  - {controller: dream, policies: [$pol/dream.pt, $pol/dream_potential.pt]}
+  - {controller: dream, policies: [$pol/dream_potential.pt, $pol/dream.pt, $work/pol/copy.pt], label: dream-b}
+YAML
+  "$bin" bench --suite "$work/suites/seeds.yaml" --out "$work/seeds" --quiet >/dev/null 2>"$work/err" ||
+    fail "multi-seed bench: $(cat "$work/err")"
+  /usr/bin/python3 - "$work/seeds" <<'PY' || fail "multi-seed columns"
+import csv, json, sys
+d = sys.argv[1]
+cells = {r["controller"]: r for r in csv.DictReader(open(d + "/cells.csv", newline=""))}
+ok = True
+def check(cond, what):
+    global ok
+    if not cond:
+        print("multi-seed: " + what)
+        ok = False
+pot, single, a, b = cells["potential"], [v for k, v in cells.items() if k.startswith("dream:")][0], cells["dream"], cells["dream-b"]
+for r in (pot, single):
+    check(all(r[c] == "" for c in ("seed_success_rates", "iqm", "iqm_lo", "iqm_hi")), "single-policy row has multi-seed values")
+ra = [float(x) for x in a["seed_success_rates"].split(";")]
+rb = [float(x) for x in b["seed_success_rates"].split(";")]
+check(len(ra) == 2 and len(rb) == 3, "seed counts %s %s" % (ra, rb))
+# Run 0 of `dream` is dream.pt on the same episodes as the single-policy row; dream-b's runs 0 and 2 are the same file.
+check(abs(ra[0] - float(single["success_rate"])) < 1e-6, "run 0 %s != single row %s" % (ra[0], single["success_rate"]))
+check(rb[1] == ra[0] and rb[0] == ra[1] == rb[2], "runs of the same file differ: %s %s" % (ra, rb))
+check(int(a["missions"]) == 2 * int(pot["missions"]) and int(b["missions"]) == 3 * int(pot["missions"]), "pooled missions")
+check(abs(float(a["success_rate"]) - sum(ra) / 2) < 1e-6, "pooled success rate")
+for r, rates in ((a, ra), (b, rb)):
+    check(float(r["iqm_lo"]) <= float(r["iqm"]) <= float(r["iqm_hi"]), "iqm outside its interval")
+    check(abs(float(r["iqm"]) - sum(rates) / len(rates)) < 1e-6, "iqm of 2-3 runs is their mean")
+pairs = {(r["controller_a"], r["controller_b"]): r for r in csv.DictReader(open(d + "/paired.csv", newline=""))}
+ab = pairs[("dream", "dream-b")]
+check(ab["prob_improvement"] != "" and float(ab["prob_improvement_lo"]) <= float(ab["prob_improvement"]) <= float(ab["prob_improvement_hi"]), "P(A > B) %s" % ab)
+check(ab["mcnemar_exact_p"] == "" and ab["difference"] != "", "multi-seed pair columns")
+ps = pairs[("potential", single["controller"])]
+check(ps["prob_improvement"] == "" and ps["mcnemar_exact_p"] != "", "single pair columns")
+pa = pairs[("potential", "dream")]
+check(pa["prob_improvement"] == "" and pa["mcnemar_exact_p"] == "" and pa["bootstrap_ci_lo"] != "", "single vs multi-seed columns")
+j = [c for c in json.load(open(d + "/cells.json"))["cells"] if c["controller"] == "dream"][0]
+check(len(j["seed_success_rates"]) == 2 and len(j["policies"]) == 2, "cells.json")
+sys.exit(not ok)
+PY
+  /usr/bin/python3 "$root/scripts/bench-figures.py" "$work/seeds" --learning-curves "$root/data/policies" >/dev/null 2>"$work/err" &&
+    [ -s "$work/seeds/figures/performance_profile.svg" ] || fail "no performance profile: $(tail -3 "$work/err")"
+  expect_bad "bad.yaml: controllers[0].policies[1]: " "$scen
+controllers:
+  - {controller: dream, policies: [$pol/dream.pt, $pol/nno.pt]}
+"
+  expect_bad "bad.yaml: controllers[0].policies: controller 'potential' takes no policy file" "$scen
+controllers:
+  - {controller: potential, policies: [$pol/dream.pt]}
+"
+  expect_bad "bad.yaml: controllers[0].policies[1]: file '$pol/none.pt' does not exist" "$scen
+controllers:
+  - {controller: dream, policies: [$pol/dream.pt, $pol/none.pt]}
+"
+  expect_bad "bad.yaml: controllers[0].policies: must be a non-empty list" "$scen
+controllers:
+  - {controller: nno, policies: []}
+"
+fi
 [ "$failures" -eq 0 ] && echo "bench: bad suites, determinism, --force, --episodes: all held"
 exit $((failures > 0))

@@ -108,6 +108,64 @@ TEST_F(SuiteTest, FileArgumentsOfControllersAreResolvedAgainstTheSuite) {
   EXPECT_EQ(s.controllers[1].controller_resolved, "ompl:SST");
 }
 
+// `policies: [FILE, ...]`: a multi-seed row, one run per file, each resolved against the suite.
+TEST_F(SuiteTest, PoliciesMakeAMultiSeedRow) {
+  core::ControllerRegistry r;
+  planners::AddClassicalControllers(&r);
+  r.Add({"dream:", "dream:<policy file>", "test", nullptr});
+  r.Add({"nno:", "nno:<policy file>", "test", nullptr});
+  std::filesystem::create_directories(dir_ / "p");
+  for (const char* f : {"a.pt", "b.pt", "c.pt"}) std::ofstream(dir_ / "p" / f) << "x";
+  const Suite s = LoadSuite(Write("controllers:\n  - {controller: potential}\n"
+                                  "  - {controller: dream, policies: [../p/a.pt, ../p/b.pt, ../p/c.pt]}\n"
+                                  "  - {controller: dream, policies: [../p/b.pt, ../p/c.pt], label: dream-b, safety: cbf}\n"),
+                            r);
+  ASSERT_EQ(s.controllers.size(), 3u);
+  EXPECT_FALSE(s.controllers[0].multi_seed());
+  EXPECT_EQ(s.controllers[0].runs(), 1);
+  EXPECT_EQ(s.controllers[0].Run(0).controller_resolved, "potential");
+  const SuiteController& d = s.controllers[1];
+  EXPECT_TRUE(d.multi_seed());
+  EXPECT_EQ(d.controller, "dream");
+  EXPECT_EQ(d.runs(), 3);
+  EXPECT_EQ(d.policies, (std::vector<std::string>{"../p/a.pt", "../p/b.pt", "../p/c.pt"}));
+  EXPECT_EQ(d.runs_resolved[1], "dream:" + (dir_ / "p" / "b.pt").lexically_normal().string());
+  EXPECT_EQ(d.Run(2).controller_resolved, "dream:" + (dir_ / "p" / "c.pt").lexically_normal().string());
+  EXPECT_EQ(d.Run(2).controller, "dream");
+  EXPECT_EQ(s.controllers[2].controller, "dream-b");  // the label names the rows
+  EXPECT_EQ(s.controllers[2].runs(), 2);
+
+  // Bad entries: "<file>: controllers[i].policies...: <what>", one line.
+  auto expect_error = [&](const std::string& body, const std::string& pattern) {
+    const std::string path = Write(body);
+    try {
+      LoadSuite(path, r);
+      ADD_FAILURE() << "no error for:\n" << body;
+    } catch (const io::ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(what.rfind(path + ": ", 0), 0u) << what;
+      EXPECT_TRUE(std::regex_search(what, std::regex(pattern))) << what << "\n  wanted: " << pattern;
+      EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+    }
+  };
+  expect_error("controllers:\n  - {controller: dream, policies: []}\n",
+               "controllers\\[0\\]\\.policies: must be a non-empty list of policy files$");
+  expect_error("controllers:\n  - {controller: dream, policies: ../p/a.pt}\n",
+               "controllers\\[0\\]\\.policies: must be a non-empty list");
+  expect_error("controllers:\n  - {controller: potential, policies: [../p/a.pt]}\n",
+               "controllers\\[0\\]\\.policies: controller 'potential' takes no policy file \\(policies need one of: dream, nno\\)$");
+  expect_error("controllers:\n  - {controller: \"dream:../p/a.pt\", policies: [../p/a.pt]}\n",
+               "controllers\\[0\\]\\.policies: controller 'dream:../p/a.pt' takes no policy file");
+  expect_error("controllers:\n  - {controller: nno, policies: [../p/a.pt, ../p/missing.pt]}\n",
+               "controllers\\[0\\]\\.policies\\[1\\]: file '../p/missing.pt' does not exist");
+  expect_error("controllers:\n  - {controller: nno, policies: [../p/a.pt, ../p/a.pt]}\n",
+               "controllers\\[0\\]\\.policies\\[1\\]: file '../p/a.pt' is listed twice$");
+  expect_error("controllers:\n  - {controller: dream, policies: [../p/a.pt]}\n  - {controller: dream, policies: [../p/b.pt]}\n",
+               "controllers\\[1\\]\\.controller: 'dream' with safety 'none' is listed twice \\(a `label:`");
+  expect_error("controllers:\n  - {controller: dream, policies: [../p/a.pt], label: \"\"}\n",
+               "controllers\\[0\\]\\.label: must not be empty");
+}
+
 TEST_F(SuiteTest, BadSuitesNameFileAndField) {
   ExpectError("episodes: 5\n", "controllers: is required");
   ExpectError("controllers: []\n", "controllers: must be a non-empty list");
