@@ -55,28 +55,18 @@ void CheckControllers(const bench::Suite& suite) {
   for (std::size_t i = 0; i < suite.controllers.size(); ++i) {
     const bench::SuiteController& c = suite.controllers[i];
     const std::string field = suite.file + ": controllers[" + std::to_string(i) + "]";
-    nlohmann::json first;
     for (int r = 0; r < c.runs(); ++r) {
-      const std::string where = c.multi_seed() ? field + ".policies[" + std::to_string(r) + "]" : field;
       try {
         MakeSuiteController(c.Run(r), model);
-        if (!c.multi_seed()) continue;
-        const std::string file = c.runs_resolved[r].substr(c.runs_resolved[r].find(':') + 1);
-        const nlohmann::json network = PolicyNetwork(file);
-        if (r == 0) {
-          first = network;
-          continue;
-        }
-        for (const char* key : {"encoder", "sensing_range_m"}) {
-          if (network.value(key, nlohmann::json()) != first.value(key, nlohmann::json())) {
-            throw io::ConfigError(std::string(key) + ": value " + network.value(key, nlohmann::json()).dump() +
-                                  " of '" + c.policies[r] + "' differs from " + first.value(key, nlohmann::json()).dump() +
-                                  " of policies[0] '" + c.policies[0] + "'");
-          }
-        }
       } catch (const io::ConfigError& e) {
-        throw io::ConfigError(where + ": " + e.what());
+        throw io::ConfigError(c.multi_seed() ? field + ".policies[" + std::to_string(r) + "]: " + e.what()
+                                             : field + ": " + e.what());
       }
+    }
+    try {
+      bench::CheckRunNetworks(c, PolicyNetwork);
+    } catch (const io::ConfigError& e) {
+      throw io::ConfigError(field + "." + e.what());
     }
   }
 }

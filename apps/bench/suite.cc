@@ -114,6 +114,23 @@ SuiteController SuiteController::Run(int r) const {
   return c;
 }
 
+void CheckRunNetworks(const SuiteController& c,
+                      const std::function<nlohmann::json(const std::string& file)>& describe) {
+  if (!c.multi_seed()) return;
+  auto file_of = [&](std::size_t r) { return c.runs_resolved[r].substr(c.runs_resolved[r].find(':') + 1); };
+  const nlohmann::json first = describe(file_of(0));
+  for (std::size_t r = 1; r < c.runs_resolved.size(); ++r) {
+    const nlohmann::json network = describe(file_of(r));
+    for (const char* key : {"encoder", "sensing_range_m"}) {
+      const nlohmann::json v = network.value(key, nlohmann::json()), v0 = first.value(key, nlohmann::json());
+      if (v != v0) {
+        throw io::ConfigError("policies[" + std::to_string(r) + "]: " + key + ": value " + v.dump() + " of '" +
+                              c.policies[r] + "' differs from " + v0.dump() + " of policies[0] '" + c.policies[0] + "'");
+      }
+    }
+  }
+}
+
 const std::vector<Param>& SuiteParams() {
   static const std::vector<Param> params = [] {
     Param scenario = io::Field("scenario", K::kText, "", 0, false, 0, false, &SuiteConfig::scenario,

@@ -23,7 +23,10 @@
 #include "core/controller_registry.h"
 #include "core/scenario.h"
 
+#include <nlohmann/json.hpp>
+
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -81,6 +84,13 @@ struct Suite : SuiteConfig {
   std::vector<SuiteController> controllers;
   std::vector<ScenarioVariant> variants;  ///< base first, then each axis value, then each point
 };
+
+/// The runs of a multi-seed row must observe alike: `describe(file)` gives a policy file's network
+/// ({encoder, sensing_range_m, ...}, as `vertiport describe-policy --json`); throws
+/// io::ConfigError "policies[j]: <key>: value V of 'FILE' differs from W of policies[0] 'FILE0'"
+/// for the first file whose encoder or sensing range differs from the first file's.
+void CheckRunNetworks(const SuiteController& c,
+                      const std::function<nlohmann::json(const std::string& file)>& describe);
 
 /// Reads and checks a suite; throws io::ConfigError "<file>: <field>: <what>". Every cell's
 /// scenario is checked as the scenario reader would (bounds, UAVs against pads). Controller

@@ -166,6 +166,38 @@ TEST_F(SuiteTest, PoliciesMakeAMultiSeedRow) {
                "controllers\\[0\\]\\.label: must not be empty");
 }
 
+// The runs of a multi-seed row must agree in encoder and sensing range (the networks as
+// `describe-policy --json` gives them; here made up per file name).
+TEST(RunNetworksTest, EncoderAndSensingRangeMustAgree) {
+  SuiteController c;
+  c.controller = "dream";
+  c.policies = {"a.pt", "b.pt", "wide.pt", "nno.pt"};
+  for (const std::string& f : c.policies) c.runs_resolved.push_back("dream:/p/" + f);
+  auto describe = [](const std::string& file) {
+    nlohmann::json n = {{"encoder", "dream"}, {"sensing_range_m", 1.5}, {"hidden", {64, 64}}};
+    if (file == "/p/wide.pt") n["sensing_range_m"] = 3.0;
+    if (file == "/p/nno.pt") n["encoder"] = "nno";
+    if (file == "/p/b.pt") n["hidden"] = {128, 128};  // other fields may differ
+    return n;
+  };
+  auto message = [&](const SuiteController& row) {
+    try {
+      CheckRunNetworks(row, describe);
+    } catch (const io::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(message(c), "policies[2]: sensing_range_m: value 3.0 of 'wide.pt' differs from 1.5 of policies[0] 'a.pt'");
+  c.policies.erase(c.policies.begin() + 2);
+  c.runs_resolved.erase(c.runs_resolved.begin() + 2);
+  EXPECT_EQ(message(c), "policies[2]: encoder: value \"nno\" of 'nno.pt' differs from \"dream\" of policies[0] 'a.pt'");
+  c.policies.pop_back();
+  c.runs_resolved.pop_back();
+  EXPECT_EQ(message(c), "");
+  EXPECT_EQ(message(SuiteController{}), "");  // an ordinary row: nothing to compare
+}
+
 TEST_F(SuiteTest, BadSuitesNameFileAndField) {
   ExpectError("episodes: 5\n", "controllers: is required");
   ExpectError("controllers: []\n", "controllers: must be a non-empty list");
