@@ -1,5 +1,6 @@
 #include "apps/bench/aggregate_stats.h"
 
+#include "apps/bench/paired_stats.h"
 #include "base/rng.h"
 
 #include <algorithm>
@@ -8,14 +9,6 @@
 
 namespace vp::bench {
 namespace {
-
-// The q-quantile of sorted values, linear between order statistics (numpy's default).
-double Quantile(const std::vector<double>& sorted, double q) {
-  const double pos = q * double(sorted.size() - 1);
-  const std::size_t lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(lo + 1, sorted.size() - 1);
-  return sorted[lo] + (pos - double(lo)) * (sorted[hi] - sorted[lo]);
-}
 
 // One stratified resample: within each task, as many runs as it has, drawn with replacement.
 TaskScores Resample(const TaskScores& scores, core::Rng* rng) {
@@ -37,8 +30,8 @@ IntervalEstimate Percentiles(double point, std::vector<double> stats) {
     return e;
   }
   std::sort(stats.begin(), stats.end());
-  e.lo = Quantile(stats, 0.025);
-  e.hi = Quantile(stats, 0.975);
+  e.lo = QuantileOfSorted(stats, 0.025);
+  e.hi = QuantileOfSorted(stats, 0.975);
   return e;
 }
 

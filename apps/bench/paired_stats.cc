@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <utility>
 
 namespace vp::bench {
 
@@ -31,6 +32,26 @@ double McNemarExactP(std::int64_t b, std::int64_t c) {
     }
   }
   return std::min(1.0, 2.0 * sum);
+}
+
+namespace {
+
+// The 95 % percentile interval of the bootstrap statistics into *r.
+void SetPercentileInterval(int replicates, std::vector<double> stats, PairedComparison* r) {
+  r->replicates = replicates;
+  if (stats.empty()) return;
+  std::sort(stats.begin(), stats.end());
+  r->ci_lo = QuantileOfSorted(stats, 0.025);
+  r->ci_hi = QuantileOfSorted(stats, 0.975);
+}
+
+}  // namespace
+
+double QuantileOfSorted(const std::vector<double>& sorted, double q) {
+  const double pos = q * double(sorted.size() - 1);
+  const std::size_t lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, sorted.size() - 1);
+  return sorted[lo] + (pos - double(lo)) * (sorted[hi] - sorted[lo]);
 }
 
 PairedComparison ComparePaired(const std::vector<bool>& a, const std::vector<bool>& b,
@@ -71,17 +92,7 @@ PairedComparison ComparePaired(const std::vector<bool>& a, const std::vector<boo
     }
     stats.push_back(double(d) / double(m));
   }
-  r.replicates = replicates;
-  if (stats.empty()) return r;
-  std::sort(stats.begin(), stats.end());
-  auto quantile = [&](double q) {  // linear interpolation, as core::Describe
-    const double pos = q * (stats.size() - 1);
-    const std::size_t lo = static_cast<std::size_t>(std::floor(pos));
-    const std::size_t hi = std::min(lo + 1, stats.size() - 1);
-    return stats[lo] + (pos - lo) * (stats[hi] - stats[lo]);
-  };
-  r.ci_lo = quantile(0.025);
-  r.ci_hi = quantile(0.975);
+  SetPercentileInterval(replicates, std::move(stats), &r);
   return r;
 }
 
@@ -120,17 +131,7 @@ PairedComparison ComparePairedFractions(const std::vector<double>& a, const std:
     }
     stats.push_back(d / double(m));
   }
-  r.replicates = replicates;
-  if (stats.empty()) return r;
-  std::sort(stats.begin(), stats.end());
-  auto quantile = [&](double q) {
-    const double pos = q * (stats.size() - 1);
-    const std::size_t lo = static_cast<std::size_t>(std::floor(pos));
-    const std::size_t hi = std::min(lo + 1, stats.size() - 1);
-    return stats[lo] + (pos - lo) * (stats[hi] - stats[lo]);
-  };
-  r.ci_lo = quantile(0.025);
-  r.ci_hi = quantile(0.975);
+  SetPercentileInterval(replicates, std::move(stats), &r);
   return r;
 }
 

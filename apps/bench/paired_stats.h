@@ -13,6 +13,10 @@ namespace vp::bench {
 /// did, 2 * P(X <= min(b, c)) for X ~ Binomial(b + c, 1/2), capped at 1; 1 when b + c = 0.
 double McNemarExactP(std::int64_t b, std::int64_t c);
 
+/// The q-quantile of sorted values (not empty), linear between order statistics (numpy's
+/// default, as core::Describe): the bench's percentile intervals.
+double QuantileOfSorted(const std::vector<double>& sorted, double q);
+
 struct PairedComparison {
   std::int64_t missions = 0;
   std::int64_t episodes = 0;
